@@ -49,7 +49,47 @@ class NoMatchedDisturbance:
         return "NoMatchedDisturbance()"
 
 
-class UniformUnmatchedDisturbance:
+class _GridProcess:
+    """Per-instance random process advanced cell by cell on its own time grid."""
+
+    def __init__(self, period: float, width: int):
+        self.period = float(period)
+        self._width = width
+        self._rngs: list[np.random.Generator] = []
+        self._cell = np.zeros(0, dtype=np.int64)
+        self._value = np.zeros((0, width))
+
+    def reset(self, rngs: list[np.random.Generator], indices=None) -> None:
+        n = len(rngs)
+        if indices is None or len(self._rngs) != n:
+            self._rngs = list(rngs)
+            self._cell = np.full(n, -1, dtype=np.int64)
+            self._value = np.zeros((n, self._width))
+            for i in range(n):
+                self._value[i] = self._initial(self._rngs[i])
+            return
+        idx = np.flatnonzero(indices) if np.asarray(indices).dtype == bool else indices
+        for i in idx:
+            self._rngs[i] = rngs[i]
+            self._cell[i] = -1
+            self._value[i] = self._initial(rngs[i])
+
+    def _initial(self, rng) -> np.ndarray:
+        return np.zeros(self._width)
+
+    def _advance(self, rng, value: np.ndarray, cells: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def _values(self, t) -> np.ndarray:
+        cell = np.floor(np.asarray(t) / self.period + 1e-9).astype(np.int64).reshape(-1)
+        for i in np.flatnonzero(cell != self._cell):
+            steps = max(int(cell[i] - self._cell[i]), 1)
+            self._value[i] = self._advance(self._rngs[i], self._value[i], steps)
+            self._cell[i] = cell[i]
+        return self._value.copy()  # callers may keep it; our buffer changes
+
+
+class UniformUnmatchedDisturbance(_GridProcess):
     """Independent uniform draws in ``[-amplitude, amplitude]`` [m/s^2, rad/s^2],
     held for ``period`` seconds, on each of the three acceleration channels.
 
@@ -61,39 +101,15 @@ class UniformUnmatchedDisturbance:
     def __init__(self, amplitude: float = 0.1, period: float = 0.01):
         validate_positive("UniformUnmatchedDisturbance", "amplitude", amplitude, allow_zero=True)
         validate_positive("UniformUnmatchedDisturbance", "period", period)
+        super().__init__(period, 3)
         self.amplitude = float(amplitude)
-        self.period = float(period)
-        self._rngs: list[np.random.Generator] = []
-        self._cell = np.zeros(0, dtype=np.int64)
-        self._value = np.zeros((0, 3))
 
-    def reset(self, rngs: list[np.random.Generator], indices=None) -> None:
-        """Start new episodes for the instances ``indices`` (all when ``None``)."""
-        n = len(rngs)
-        if indices is None or len(self._rngs) != n:
-            self._rngs = list(rngs)
-            self._cell = np.full(n, -1, dtype=np.int64)
-            self._value = np.zeros((n, 3))
-            return
-        for i in np.flatnonzero(indices) if np.asarray(indices).dtype == bool else indices:
-            self._rngs[i] = rngs[i]
-            self._cell[i] = -1
-
-    def _cell_of(self, t: np.ndarray) -> np.ndarray:
-        # The tiny offset keeps t = k * period (built from integer substeps) in cell k.
-        return np.floor(np.asarray(t) / self.period + 1e-9).astype(np.int64)
+    def _advance(self, rng, value, cells):
+        return rng.uniform(-self.amplitude, self.amplitude, size=(cells, 3))[-1]
 
     def sample(self, t) -> np.ndarray:
         """The ``(N, 3)`` held accelerations at times ``t`` (shape ``(N,)``)."""
-        cell = self._cell_of(t).reshape(-1)
-        stale = np.flatnonzero(cell != self._cell)
-        for i in stale:
-            # Draw every cell passed since the last call, so the stream is step-independent.
-            skipped = max(int(cell[i] - self._cell[i]), 1)
-            draws = self._rngs[i].uniform(-self.amplitude, self.amplitude, size=(skipped, 3))
-            self._value[i] = draws[-1]
-            self._cell[i] = cell[i]
-        return self._value
+        return self._values(t)
 
     def __repr__(self) -> str:
         return f"UniformUnmatchedDisturbance(amplitude={self.amplitude}, period={self.period})"
@@ -113,3 +129,87 @@ class NoUnmatchedDisturbance:
 
     def __repr__(self) -> str:
         return "NoUnmatchedDisturbance()"
+
+
+class DrydenGustWind(_GridProcess):
+    """Horizontal wind on the payload: mean speed plus a Dryden-like gust.
+
+    The longitudinal gust ``u_g`` is first-order filtered white noise (the
+    Dryden longitudinal spectrum ``S(w) ~ 1 / (1 + (L w / V)^2)``), updated exactly
+    on its own grid: ``u_g <- phi u_g + sigma sqrt(1 - phi^2) n`` with
+    ``phi = exp(-period V / L)`` and ``sigma = intensity * V``. The payload feels the
+    drag ``F = 0.5 rho C_d A w |w|`` of the wind speed ``w = V + u_g`` (the payload's
+    own speed is neglected, so the force is an unmatched input, not damping).
+
+    Defaults: mean speed 5 m/s, turbulence intensity 0.2, length scale 20 m,
+    ``rho = 1.225 kg/m^3``, ``C_d = 1.2``, exposed area 0.5 m^2 (about 9 N mean force).
+    """
+
+    def __init__(
+        self,
+        mean_speed: float = 5.0,
+        intensity: float = 0.2,
+        length_scale: float = 20.0,
+        air_density: float = 1.225,
+        drag_coefficient: float = 1.2,
+        area: float = 0.5,
+        period: float = 0.01,
+    ):
+        owner = "DrydenGustWind"
+        if not math.isfinite(float(mean_speed)):
+            raise ValueError(f"{owner}.mean_speed must be finite, got {mean_speed!r}")
+        validate_positive(owner, "intensity", intensity, allow_zero=True)
+        for name, value in (
+            ("length_scale", length_scale),
+            ("air_density", air_density),
+            ("drag_coefficient", drag_coefficient),
+            ("area", area),
+            ("period", period),
+        ):
+            validate_positive(owner, name, value)
+        super().__init__(period, 1)
+        self.mean_speed = float(mean_speed)
+        self.intensity = float(intensity)
+        self.length_scale = float(length_scale)
+        self.drag_gain = 0.5 * air_density * drag_coefficient * area
+        self.sigma = self.intensity * abs(self.mean_speed)
+        speed = max(abs(self.mean_speed), 0.1)  # avoid an infinite correlation time at calm
+        self.phi = math.exp(-self.period * speed / self.length_scale)
+        self.innovation = self.sigma * math.sqrt(1.0 - self.phi**2)
+
+    def _initial(self, rng) -> np.ndarray:
+        return np.array([rng.normal(0.0, self.sigma)])  # start in the stationary law
+
+    def _advance(self, rng, value, cells):
+        # One draw per cell, so the stream does not depend on how often we are asked.
+        for n in rng.normal(size=cells):
+            value = self.phi * value + self.innovation * n
+        return value
+
+    def speed(self, t) -> np.ndarray:
+        """Wind speed ``V + u_g`` [m/s] for each instance at times ``t``."""
+        return self.mean_speed + self._values(t)[:, 0]
+
+    def sample(self, t) -> np.ndarray:
+        """Horizontal payload force [N] per instance, held over the substep."""
+        w = self.speed(t)
+        return self.drag_gain * w * np.abs(w)
+
+    def __repr__(self) -> str:
+        return (
+            f"DrydenGustWind(mean_speed={self.mean_speed}, intensity={self.intensity}, "
+            f"length_scale={self.length_scale})"
+        )
+
+
+class NoWind:
+    """No wind."""
+
+    def reset(self, rngs, indices=None) -> None:
+        pass
+
+    def sample(self, t) -> np.ndarray:
+        return np.zeros(np.size(t))
+
+    def __repr__(self) -> str:
+        return "NoWind()"

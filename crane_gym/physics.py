@@ -71,6 +71,8 @@ class Coefficients(NamedTuple):
     beta3: float
     input_gain: float
     input_damping: float
+    L1: float
+    L2: float
 
 
 def coefficients(params, *, friction: bool = True, voltage_input: bool = False) -> Coefficients:
@@ -100,6 +102,8 @@ def coefficients(params, *, friction: bool = True, voltage_input: bool = False) 
         beta3=p.beta3,
         input_gain=gain,
         input_damping=damping,
+        L1=p.L1,
+        L2=p.L2,
     )
 
 
@@ -168,24 +172,32 @@ def control_affine(xp, c: Coefficients, th, wh, tp, wp):
     return g1, g2, g3, b1, b2, b3
 
 
-def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched):
+def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None):
     """Time derivative of the six state components.
 
     ``u`` is the held input (force or voltage, see :class:`Coefficients`),
-    ``d_matched`` the matched disturbance force [N] and ``d_unmatched`` the three
-    unmatched accelerations ``(D1, D2, D3)``.
+    ``d_matched`` the matched disturbance force [N], ``d_unmatched`` the three
+    unmatched accelerations ``(D1, D2, D3)`` and ``payload_force`` a horizontal
+    force on the payload [N] (wind), which enters as the generalised forces
+    ``F_w * (1, L1 cos th, L2 cos tp)``.
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
     m = mass_matrix_entries(xp, c, th, tp)
     h1, h2, h3 = _bias(xp, c, th, wh, tp, wp)
-    a1, a2, a3 = _solve_sym3(*m, force - h1, -h2, -h3)
+    q1, q2, q3 = force - h1, -h2, -h3
+    if payload_force is not None:  # None skips the wind terms on the hot path
+        q1 = q1 + payload_force
+        q2 = q2 + payload_force * c.L1 * xp.cos(th)
+        q3 = q3 + payload_force * c.L2 * xp.cos(tp)
+    a1, a2, a3 = _solve_sym3(*m, q1, q2, q3)
     D1, D2, D3 = d_unmatched
     return (v, a1 + D1, wh, a2 + D2, wp, a3 + D3)
 
 
-def rk4_step(xp, c: Coefficients, state, u, dt, t, matched, d_unmatched):
-    """One classical RK4 step of length ``dt`` with ``u`` and ``d_unmatched`` held.
+def rk4_step(xp, c: Coefficients, state, u, dt, t, matched, d_unmatched, payload_force=None):
+    """One classical RK4 step of length ``dt`` with ``u``, ``d_unmatched`` and
+    ``payload_force`` held.
 
     ``matched`` is a callable of time, evaluated at the RK4 stage times since it is
     a smooth function of ``t`` (``None`` means no matched disturbance).
@@ -195,13 +207,13 @@ def rk4_step(xp, c: Coefficients, state, u, dt, t, matched, d_unmatched):
         d0 = dh = d1 = 0.0
     else:
         d0, dh, d1 = matched(t), matched(t + half), matched(t + dt)
-    k1 = derivatives(xp, c, state, u, d0, d_unmatched)
+    k1 = derivatives(xp, c, state, u, d0, d_unmatched, payload_force)
     s2 = tuple(s + half * k for s, k in zip(state, k1))
-    k2 = derivatives(xp, c, s2, u, dh, d_unmatched)
+    k2 = derivatives(xp, c, s2, u, dh, d_unmatched, payload_force)
     s3 = tuple(s + half * k for s, k in zip(state, k2))
-    k3 = derivatives(xp, c, s3, u, dh, d_unmatched)
+    k3 = derivatives(xp, c, s3, u, dh, d_unmatched, payload_force)
     s4 = tuple(s + dt * k for s, k in zip(state, k3))
-    k4 = derivatives(xp, c, s4, u, d1, d_unmatched)
+    k4 = derivatives(xp, c, s4, u, d1, d_unmatched, payload_force)
     sixth = dt / 6.0
     return tuple(
         s + sixth * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
@@ -220,11 +232,12 @@ def energy(xp, c: Coefficients, state):
     return kinetic + potential
 
 
-def mechanical_power(xp, c: Coefficients, state, u, d_matched, d_unmatched):
+def mechanical_power(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None):
     """Power of all non-conservative inputs: ``dE/dt`` along the true motion.
 
     The cart force (actuator minus friction plus matched disturbance) does work at
-    ``v``; unmatched accelerations ``D`` act as generalised forces ``M D``.
+    ``v``; unmatched accelerations ``D`` act as generalised forces ``M D``; a
+    horizontal payload force does work at the payload's horizontal speed.
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
@@ -233,7 +246,10 @@ def mechanical_power(xp, c: Coefficients, state, u, d_matched, d_unmatched):
     gen1 = a * D1 + b * D2 + cc * D3
     gen2 = b * D1 + d * D2 + e * D3
     gen3 = cc * D1 + e * D2 + f * D3
-    return force * v + gen1 * v + gen2 * wh + gen3 * wp
+    power = force * v + gen1 * v + gen2 * wh + gen3 * wp
+    if payload_force is not None:
+        power = power + payload_force * (v + c.L1 * xp.cos(th) * wh + c.L2 * xp.cos(tp) * wp)
+    return power
 
 
 def state_components(state: np.ndarray):

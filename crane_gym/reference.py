@@ -1,4 +1,15 @@
-"""Reference generators: the desired state ``X^d(t)`` the crane tracks."""
+"""Reference generators: the desired state ``X^d(t)`` the crane tracks.
+
+A reference gives ``state(t)`` (``[x_d, x_d', 0, 0, 0, 0]``) and
+``acceleration(t)`` (``x_d''``, for controllers' feed-forward), for a float ``t``
+(shape ``(6,)``) or an ``(N,)`` array of times (shape ``(N, 6)``). Sways are always
+referenced to zero.
+
+* :class:`StepReference` - the paper's set point (Sect. 4).
+* :class:`QuinticReference` - a smooth S-curve from ``start`` to ``target``: the
+  5th-order polynomial with zero velocity and acceleration at both ends.
+* :class:`WaypointReference` - a chain of S-curves through waypoints, with dwells.
+"""
 
 from __future__ import annotations
 
@@ -6,30 +17,140 @@ import math
 
 import numpy as np
 
-__all__ = ["StepReference"]
+__all__ = ["REFERENCE_KINDS", "QuinticReference", "StepReference", "WaypointReference"]
+
+
+def _finite(owner: str, name: str, value) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+    return v
+
+
+def _pack(t, position, velocity) -> np.ndarray:
+    if np.ndim(t) == 0:
+        out = np.zeros(6)
+        out[0], out[1] = float(position), float(velocity)
+        return out
+    out = np.zeros((np.size(t), 6))
+    out[:, 0], out[:, 1] = position, velocity
+    return out
 
 
 class StepReference:
     """The paper's set point: ``X^d = [target, 0, 0, 0, 0, 0]`` for all ``t``."""
 
     def __init__(self, target: float = 1.0):
-        target = float(target)
-        if not math.isfinite(target):
-            raise ValueError(f"StepReference.target must be finite, got {target}")
-        self.target = target
+        self.target = _finite("StepReference", "target", target)
 
     def state(self, t) -> np.ndarray:
-        """Desired 6-state at time(s) ``t``: shape ``(6,)`` for a float, ``(N, 6)`` for an array."""
-        if np.ndim(t) == 0:
-            out = np.zeros(6)
-            out[0] = self.target
-            return out
-        out = np.zeros((np.size(t), 6))
-        out[:, 0] = self.target
-        return out
+        return _pack(t, self.target + 0.0 * np.asarray(t, dtype=float), 0.0)
+
+    def acceleration(self, t):
+        return 0.0 * np.asarray(t, dtype=float) if np.ndim(t) else 0.0
 
     def final_position(self) -> float:
         return self.target
 
     def __repr__(self) -> str:
         return f"StepReference(target={self.target})"
+
+
+def _quintic(tau):
+    """Position, velocity and acceleration shapes of ``10 s^3 - 15 s^4 + 6 s^5`` on [0, 1]."""
+    s = np.clip(tau, 0.0, 1.0)
+    inside = (tau > 0.0) & (tau < 1.0)
+    pos = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    vel = np.where(inside, 30.0 * s**2 * (1.0 - s) ** 2, 0.0)
+    acc = np.where(inside, 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s), 0.0)
+    return pos, vel, acc
+
+
+class QuinticReference:
+    """A rest-to-rest S-curve from ``start`` to ``target`` over ``duration`` seconds,
+    beginning at ``t0``: ``x_d = start + (target - start) * (10 s^3 - 15 s^4 + 6 s^5)``
+    with ``s = (t - t0) / duration``. Velocity and acceleration are zero at both ends;
+    the peak speed is ``1.875 |target - start| / duration``."""
+
+    def __init__(self, start: float, target: float, duration: float = 4.0, t0: float = 0.0):
+        self.start = _finite("QuinticReference", "start", start)
+        self.target = _finite("QuinticReference", "target", target)
+        self.duration = _finite("QuinticReference", "duration", duration)
+        self.t0 = _finite("QuinticReference", "t0", t0)
+        if self.duration <= 0.0:
+            raise ValueError(f"QuinticReference.duration must be > 0, got {duration!r}")
+
+    def _shape(self, t):
+        tau = (np.asarray(t, dtype=float) - self.t0) / self.duration
+        return _quintic(tau)
+
+    def state(self, t) -> np.ndarray:
+        pos, vel, _ = self._shape(t)
+        dist = self.target - self.start
+        return _pack(t, self.start + dist * pos, dist * vel / self.duration)
+
+    def acceleration(self, t):
+        _, _, acc = self._shape(t)
+        a = (self.target - self.start) * acc / self.duration**2
+        return float(a) if np.ndim(t) == 0 else a
+
+    def final_position(self) -> float:
+        return self.target
+
+    def __repr__(self) -> str:
+        return (
+            f"QuinticReference(start={self.start}, target={self.target}, "
+            f"duration={self.duration}, t0={self.t0})"
+        )
+
+
+class WaypointReference:
+    """S-curves through ``waypoints`` starting from ``start``: each leg takes
+    ``leg_duration`` seconds and is followed by ``dwell`` seconds at rest."""
+
+    def __init__(self, start: float, waypoints, leg_duration: float = 3.0, dwell: float = 1.0):
+        points = [_finite("WaypointReference", "waypoints", w) for w in np.atleast_1d(waypoints)]
+        if not points:
+            raise ValueError("WaypointReference.waypoints must hold at least one position")
+        if not (math.isfinite(dwell) and dwell >= 0.0):
+            raise ValueError(f"WaypointReference.dwell must be >= 0, got {dwell!r}")
+        self.start = _finite("WaypointReference", "start", start)
+        self.waypoints = tuple(points)
+        self.dwell = float(dwell)
+        period = float(leg_duration) + self.dwell
+        self.legs = [
+            QuinticReference(a, b, leg_duration, t0=i * period)
+            for i, (a, b) in enumerate(zip((self.start, *points[:-1]), points))
+        ]
+        self.target = points[-1]
+
+    def _leg_index(self, t) -> np.ndarray:
+        starts = np.array([leg.t0 for leg in self.legs])
+        return np.clip(
+            np.searchsorted(starts, np.asarray(t, dtype=float), side="right") - 1,
+            0,
+            len(self.legs) - 1,
+        )
+
+    def _select(self, t, fn):
+        if np.ndim(t) == 0:
+            return fn(self.legs[int(self._leg_index(t))], t)
+        idx = self._leg_index(t)
+        rows = [fn(self.legs[int(i)], ti) for i, ti in zip(idx, np.asarray(t, dtype=float))]
+        return np.array(rows)
+
+    def state(self, t) -> np.ndarray:
+        return self._select(t, lambda leg, ti: leg.state(float(ti)))
+
+    def acceleration(self, t):
+        return self._select(t, lambda leg, ti: leg.acceleration(float(ti)))
+
+    def final_position(self) -> float:
+        return self.target
+
+    def __repr__(self) -> str:
+        return f"WaypointReference(start={self.start}, waypoints={list(self.waypoints)})"
+
+
+#: Names accepted by ``DPCraneEnv(reference=...)``.
+REFERENCE_KINDS = ("step", "s-curve", "waypoints")

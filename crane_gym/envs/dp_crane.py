@@ -41,7 +41,9 @@ PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
 
 #: A state component beyond this magnitude counts as a numerical blow-up.
-_BLOW_UP = 1e9
+BLOW_UP = 1e9
+#: Random initial states are uniform in ``[-half, half]`` per component (paper order).
+INITIAL_STATE_HALF_WIDTH = np.array([0.05, 0.05, 0.02, 0.02, 0.02, 0.02])
 InputFn = Callable[[np.ndarray, float], float]
 
 
@@ -79,6 +81,19 @@ def observation_bounds(rail_limits, params: CraneParams) -> np.ndarray:
         ],
         dtype=np.float32,
     )
+
+
+def _rk4_or_none(c, state, u, dt, t, matched, unmatched):
+    """One float-path RK4 step, or ``None`` when a stage overflows: ``math.cos(inf)``
+    raises where numpy would return NaN, and that is divergence, not a user error."""
+    try:
+        return physics.rk4_step(math, c, state, u, dt, t, matched, unmatched)
+    except OverflowError:
+        return None
+    except ValueError as exc:
+        if "math domain error" in str(exc):
+            return None
+        raise
 
 
 class DPCraneEnv(gym.Env):
@@ -307,7 +322,7 @@ class DPCraneEnv(gym.Env):
 
     def _initial_state(self, initial_state) -> np.ndarray:
         if initial_state is None:
-            half = np.array([0.05, 0.05, 0.02, 0.02, 0.02, 0.02])
+            half = INITIAL_STATE_HALF_WIDTH
             return self.np_random.uniform(-half, half)
         s = np.asarray(initial_state, dtype=np.float64)
         if s.shape != (6,) or not np.isfinite(s).all():
@@ -324,8 +339,9 @@ class DPCraneEnv(gym.Env):
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action)
-        if a.dtype == object or not np.issubdtype(a.dtype, np.number):
-            raise ValueError(f"action must be numeric, got dtype {a.dtype}")
+        real = np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)
+        if not real:  # complex would silently lose its imaginary part in astype
+            raise ValueError(f"action must be real and numeric, got dtype {a.dtype}")
         if a.size != 1 or a.ndim > 1:
             raise ValueError(f"action must have shape (1,), got shape {a.shape}")
         a = a.astype(np.float64).reshape(1)
@@ -365,11 +381,12 @@ class DPCraneEnv(gym.Env):
             t = self._substep * dt
             u = float(input_fn(np.array(state), t))
             if not math.isfinite(u):
+                self._state = np.array(state)  # keep state and time consistent
                 raise ValueError(f"input_fn returned a non-finite input {u} at t={t}")
             u = self.actuator.saturate(u)
             unmatched = tuple(float(d) for d in self.unmatched_disturbance.sample(t)[0])
-            new = physics.rk4_step(math, c, state, u, dt, t, matched, unmatched)
-            if not all(math.isfinite(s) and abs(s) < _BLOW_UP for s in new):
+            new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
+            if new is None or not all(math.isfinite(s) and abs(s) < BLOW_UP for s in new):
                 diverged = True  # keep the last finite state
                 break
             state = new

@@ -1,0 +1,141 @@
+"""Named scenarios: paper cases and the realistic ones (mismatch, wind, noise, ...).
+
+A :class:`Scenario` is plain data. The env turns it into components at
+construction (``DPCraneEnv(scenario="wind")``) and applies its per-episode draws
+at every reset; ``agents.benchmark`` selects scenarios by the same names.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .params import CraneParams
+
+__all__ = ["Scenario", "ParameterRanges", "SCENARIOS", "get_scenario", "PAPER_NONZERO_STATE"]
+
+PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
+
+
+@dataclass(frozen=True)
+class ParameterRanges:
+    """Multiplicative ranges ``{field: (low, high)}`` around the nominal plant.
+
+    Each episode draws every listed factor uniformly from ``np_random``; the
+    controllers keep the nominal model, so the mismatch is real. The default
+    spans +-30 % on masses and +-50 % on rope lengths and friction (the paper's
+    motivation: payload and chain length are unknown).
+    """
+
+    factors: dict = field(
+        default_factory=lambda: {
+            "m_h": (0.7, 1.3),
+            "m_p": (0.7, 1.3),
+            "L1": (0.5, 1.5),
+            "L2": (0.5, 1.5),
+            "alpha1": (0.5, 1.5),
+            "alpha2": (0.5, 1.5),
+            "alpha3": (0.5, 1.5),
+        }
+    )
+
+    def __post_init__(self) -> None:
+        known = {f.name for f in fields(CraneParams)}
+        for name, bounds in self.factors.items():
+            if name not in known:
+                raise ValueError(f"ParameterRanges: CraneParams has no field {name!r}")
+            lo, hi = (float(b) for b in bounds)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+                raise ValueError(
+                    f"ParameterRanges[{name!r}] must satisfy 0 < low <= high, got {bounds!r}"
+                )
+
+    def sample(self, nominal: CraneParams, rng: np.random.Generator) -> CraneParams:
+        """One plant drawn around ``nominal`` (fields in sorted order, for reproducibility)."""
+        changes = {
+            name: getattr(nominal, name) * rng.uniform(*self.factors[name])
+            for name in sorted(self.factors)
+        }
+        return nominal.replace(**changes)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a named scenario changes from the paper's perturbed default.
+
+    ``initial_state``: a fixed 6-state, or ``None`` to draw uniformly within
+    ``initial_spread`` around ``[initial_center, 0, 0, 0, 0, 0]``.
+    ``reference``: ``"step"`` or ``"s-curve"`` (a 5th-order rest-to-rest move over
+    ``move_duration`` seconds from the initial position to the target).
+    ``parameter_ranges``: per-episode plant draws (mismatch) or ``None``.
+    ``wind``: :class:`~crane_gym.disturbances.DrydenGustWind` kwargs or ``None``.
+    ``sensor_noise``: per-channel std (6) or ``None``; ``sensor_delay``: substeps.
+    ``rate_limit``: actuator slew limit [N/s or V/s] or ``None``.
+    """
+
+    name: str
+    description: str
+    initial_state: tuple | None = None
+    initial_center: float = 0.0
+    initial_spread: tuple = (0.05, 0.05, 0.02, 0.02, 0.02, 0.02)
+    target: float = 1.0
+    reference: str = "step"
+    move_duration: float = 4.0
+    parameter_ranges: ParameterRanges | None = None
+    wind: dict | None = None
+    sensor_noise: tuple | None = None
+    sensor_delay: int = 0
+    rate_limit: float | None = None
+
+    def draw_initial_state(self, rng: np.random.Generator) -> np.ndarray:
+        if self.initial_state is not None:
+            return np.array(self.initial_state, dtype=np.float64)
+        half = np.asarray(self.initial_spread, dtype=np.float64)
+        center = np.zeros(6)
+        center[0] = self.initial_center
+        return center + rng.uniform(-half, half)
+
+
+_NOISE = (1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3)
+
+SCENARIOS: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario("default", "Small random state around rest, 1 m step (the env default)."),
+        Scenario("paper-zero", "Paper Sect. 4 case 1: zero initial state, 1 m step.",
+                 initial_state=PAPER_ZERO_STATE),
+        Scenario("paper-nonzero", "Paper Sect. 4 case 2: X0 = [1.5 0.4 0.1 0 0.1 0.1], 1 m.",
+                 initial_state=PAPER_NONZERO_STATE),
+        Scenario("random-ic", "Random initial state: x in [0, 2] m, |x'| <= 0.3 m/s, "
+                 "sways <= 0.1 rad, rates <= 0.1 rad/s; 1 m target.",
+                 initial_center=1.0, initial_spread=(1.0, 0.3, 0.1, 0.1, 0.1, 0.1)),
+        Scenario("mismatch", "Plant drawn per episode (masses +-30 %, ropes and friction "
+                 "+-50 %); controllers keep Table 2.", parameter_ranges=ParameterRanges()),
+        Scenario("wind", "Dryden gusts on the payload: 5 m/s mean, 20 % intensity.",
+                 wind={}),
+        Scenario("noisy", "Gaussian sensor noise (1 mm, 1 mrad class) and a 5 ms delay.",
+                 sensor_noise=_NOISE, sensor_delay=5),
+        Scenario("s-curve", "Track a 4 s rest-to-rest 5th-order S-curve to 1 m.",
+                 reference="s-curve"),
+        Scenario("stress", "Everything at once: random IC, mismatch, wind, noise, delay, "
+                 "S-curve and a 2 kN/s actuator slew limit.",
+                 initial_center=0.5, initial_spread=(0.5, 0.2, 0.05, 0.05, 0.05, 0.05),
+                 reference="s-curve", parameter_ranges=ParameterRanges(), wind={},
+                 sensor_noise=_NOISE, sensor_delay=5, rate_limit=2000.0),
+    )
+}
+
+
+def get_scenario(name: str | Scenario | None) -> Scenario:
+    """Look a scenario up by name (``None`` is ``"default"``)."""
+    if isinstance(name, Scenario):
+        return name
+    if name is None:
+        return SCENARIOS["default"]
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)}") from None
