@@ -372,8 +372,9 @@ def test_termination_on_divergence_keeps_observations_finite(value):
 def test_truncation_at_ten_seconds_and_not_before(env_id):
     env = gym.make(env_id)
     env.reset(seed=0, options={"initial_state": PAPER_ZERO_STATE})
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)  # tuning envs take k gains
     for k in range(1, 1001):
-        obs, _, terminated, truncated, info = env.step(action(0.0))
+        obs, _, terminated, truncated, info = env.step(zero)
         assert not terminated
         assert truncated == (k == 1000), k
     assert info["time"] == pytest.approx(10.0)

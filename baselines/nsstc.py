@@ -1,0 +1,46 @@
+"""NSSTC-ISM: the paper's novel smooth super-twisting law (eqs. 21-22)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import SlidingModeController
+from .params import NSSTCParams, validate_theta
+
+__all__ = ["NSSTC"]
+
+
+class NSSTC(SlidingModeController):
+    """``v = -lambda1 |xi|^y sgn xi - lambda2 xi exp(-|gamma| t) + w``,
+    ``w' = -lambda3 |xi|^M sgn xi - lambda4 xi``, ``y = (theta-1)/theta``,
+    ``M = (theta-2)/theta`` (ERRATA 6, 7). ``u_sw = (Gamma B)^-1 v`` (eq. 22, ERRATA 9).
+
+    ``t`` is the controller clock (zeroed by :meth:`reset`). Tunables (per instance):
+    ``theta`` (>= 2), ``gamma`` (its magnitude is used), ``lambda1..4``.
+    """
+
+    NAME = "nsstc"
+    PARAMS = NSSTCParams
+    TUNABLES = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
+
+    def _validate_tunable(self, name, values):
+        if name == "theta":
+            validate_theta("NSSTC.theta", values)
+        elif name == "gamma":
+            if not np.isfinite(values).all():
+                raise ValueError("NSSTC.gamma must be finite")
+        else:
+            super()._validate_tunable(name, values)
+
+    @property
+    def exponents(self):
+        """``(y, M)`` per instance."""
+        return (self.theta - 1.0) / self.theta, (self.theta - 2.0) / self.theta
+
+    def _switching(self, xi, w, t):
+        y, M = self.exponents
+        s = np.sign(xi)
+        mag = np.abs(xi)
+        decay = np.exp(-np.abs(self.gamma) * t)
+        v = -self.lambda1 * mag**y * s - self.lambda2 * xi * decay + w
+        return v, -self.lambda3 * mag**M * s - self.lambda4 * xi
