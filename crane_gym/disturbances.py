@@ -20,8 +20,10 @@ import numpy as np
 from .params import validate_positive
 
 __all__ = [
+    "DrydenGustWind",
     "NoMatchedDisturbance",
     "NoUnmatchedDisturbance",
+    "NoWind",
     "PaperMatchedDisturbance",
     "UniformUnmatchedDisturbance",
 ]
@@ -80,13 +82,36 @@ class _GridProcess:
     def _advance(self, rng, value: np.ndarray, cells: int) -> np.ndarray:
         raise NotImplementedError
 
+    def _finish(self, rows: np.ndarray) -> np.ndarray:
+        """Vectorised post-processing of freshly advanced rows (identity by default)."""
+        return rows
+
     def _values(self, t) -> np.ndarray:
+        if isinstance(t, float) and self._cell.shape == (1,):
+            return self._scalar_values(t)
         cell = np.floor(np.asarray(t) / self.period + 1e-9).astype(np.int64).reshape(-1)
-        for i in np.flatnonzero(cell != self._cell):
-            steps = max(int(cell[i] - self._cell[i]), 1)
-            self._value[i] = self._advance(self._rngs[i], self._value[i], steps)
-            self._cell[i] = cell[i]
+        if cell.shape != self._cell.shape:  # one time for the whole batch
+            cell = np.broadcast_to(cell, self._cell.shape)
+        stale = np.flatnonzero(cell != self._cell)
+        if stale.size:  # bookkeeping as arrays; only the draws loop (one generator each)
+            steps = np.maximum(cell[stale] - self._cell[stale], 1).tolist()
+            rngs, value, advance = self._rngs, self._value, self._advance
+            for i, k in zip(stale.tolist(), steps):
+                value[i] = advance(rngs[i], value[i], k)
+            value[stale] = self._finish(value[stale])
+            self._cell[stale] = cell[stale]
         return self._value.copy()  # callers may keep it; our buffer changes
+
+    def _scalar_values(self, t: float) -> np.ndarray:
+        """``_values`` for one instance at a float time: the same cell arithmetic
+        without the array round trip (the scalar env's hot path)."""
+        cell = math.floor(t / self.period + 1e-9)
+        last = int(self._cell[0])
+        if cell != last:
+            self._value[0] = self._advance(self._rngs[0], self._value[0], max(cell - last, 1))
+            self._value[:1] = self._finish(self._value[:1])
+            self._cell[0] = cell
+        return self._value.copy()
 
 
 class UniformUnmatchedDisturbance(_GridProcess):
@@ -105,7 +130,13 @@ class UniformUnmatchedDisturbance(_GridProcess):
         self.amplitude = float(amplitude)
 
     def _advance(self, rng, value, cells):
-        return rng.uniform(-self.amplitude, self.amplitude, size=(cells, 3))[-1]
+        # Raw doubles here, scaled for all instances at once in _finish: bit for bit
+        # rng.uniform(-a, a), which computes low + (high - low) * random() itself.
+        return rng.random((cells, 3))[-1]
+
+    def _finish(self, rows):
+        a = self.amplitude
+        return -a + (a - -a) * rows
 
     def sample(self, t) -> np.ndarray:
         """The ``(N, 3)`` held accelerations at times ``t`` (shape ``(N,)``)."""
@@ -142,7 +173,8 @@ class DrydenGustWind(_GridProcess):
     own speed is neglected, so the force is an unmatched input, not damping).
 
     Defaults: mean speed 5 m/s, turbulence intensity 0.2, length scale 20 m,
-    ``rho = 1.225 kg/m^3``, ``C_d = 1.2``, exposed area 0.5 m^2 (about 9 N mean force).
+    ``rho = 1.225 kg/m^3``, ``C_d = 1.2``, exposed area 0.5 m^2: a mean force of
+    ``0.5 rho C_d A (V^2 + sigma^2)`` = 9.555 N (the wind practically never reverses).
     """
 
     def __init__(
@@ -156,8 +188,12 @@ class DrydenGustWind(_GridProcess):
         period: float = 0.01,
     ):
         owner = "DrydenGustWind"
-        if not math.isfinite(float(mean_speed)):
-            raise ValueError(f"{owner}.mean_speed must be finite, got {mean_speed!r}")
+        try:
+            finite_speed = math.isfinite(float(mean_speed))
+        except (TypeError, ValueError):
+            finite_speed = False
+        if not finite_speed:
+            raise ValueError(f"{owner}.mean_speed must be a finite number, got {mean_speed!r}")
         validate_positive(owner, "intensity", intensity, allow_zero=True)
         for name, value in (
             ("length_scale", length_scale),

@@ -17,11 +17,16 @@ import math
 
 import numpy as np
 
+from .params import validate_positive
+
 __all__ = ["REFERENCE_KINDS", "QuinticReference", "StepReference", "WaypointReference"]
 
 
 def _finite(owner: str, name: str, value) -> float:
-    v = float(value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from exc
     if not math.isfinite(v):
         raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
     return v
@@ -109,15 +114,18 @@ class WaypointReference:
     ``leg_duration`` seconds and is followed by ``dwell`` seconds at rest."""
 
     def __init__(self, start: float, waypoints, leg_duration: float = 3.0, dwell: float = 1.0):
-        points = [_finite("WaypointReference", "waypoints", w) for w in np.atleast_1d(waypoints)]
+        owner = "WaypointReference"
+        flat = np.asarray(waypoints, dtype=object).reshape(-1)
+        points = [_finite(owner, "waypoints", w) for w in flat]
         if not points:
             raise ValueError("WaypointReference.waypoints must hold at least one position")
-        if not (math.isfinite(dwell) and dwell >= 0.0):
-            raise ValueError(f"WaypointReference.dwell must be >= 0, got {dwell!r}")
-        self.start = _finite("WaypointReference", "start", start)
+        validate_positive(owner, "leg_duration", leg_duration)
+        validate_positive(owner, "dwell", dwell, allow_zero=True)
+        self.start = _finite(owner, "start", start)
         self.waypoints = tuple(points)
+        self.leg_duration = float(leg_duration)
         self.dwell = float(dwell)
-        period = float(leg_duration) + self.dwell
+        period = self.leg_duration + self.dwell
         self.legs = [
             QuinticReference(a, b, leg_duration, t0=i * period)
             for i, (a, b) in enumerate(zip((self.start, *points[:-1]), points))

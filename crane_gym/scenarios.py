@@ -8,16 +8,21 @@ at every reset; ``agents.benchmark`` selects scenarios by the same names.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .params import CraneParams
+from .disturbances import DrydenGustWind
+from .params import CraneParams, validate_positive
 
 __all__ = ["Scenario", "ParameterRanges", "SCENARIOS", "get_scenario", "PAPER_NONZERO_STATE"]
 
 PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
+#: ``Scenario.reference`` values (waypoint moves need a waypoint list; build a
+#: :class:`~crane_gym.reference.WaypointReference` directly for those).
+SCENARIO_REFERENCES = ("step", "s-curve")
 
 
 @dataclass(frozen=True)
@@ -43,15 +48,30 @@ class ParameterRanges:
     )
 
     def __post_init__(self) -> None:
+        if not isinstance(self.factors, Mapping):
+            raise ValueError(
+                f"ParameterRanges.factors must map field names to (low, high), got {self.factors!r}"
+            )
         known = {f.name for f in fields(CraneParams)}
+        checked = {}
         for name, bounds in self.factors.items():
             if name not in known:
-                raise ValueError(f"ParameterRanges: CraneParams has no field {name!r}")
-            lo, hi = (float(b) for b in bounds)
+                raise ValueError(
+                    f"ParameterRanges: CraneParams has no field {name!r}; known: {sorted(known)}"
+                )
+            try:
+                lo, hi = (float(b) for b in bounds)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(
+                    f"ParameterRanges[{name!r}] must be a (low, high) pair, got {bounds!r}"
+                ) from exc
             if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
                 raise ValueError(
                     f"ParameterRanges[{name!r}] must satisfy 0 < low <= high, got {bounds!r}"
                 )
+            checked[name] = (lo, hi)
+        # A private float copy: later edits to the caller's dict cannot change the draws.
+        object.__setattr__(self, "factors", checked)
 
     def sample(self, nominal: CraneParams, rng: np.random.Generator) -> CraneParams:
         """One plant drawn around ``nominal`` (fields in sorted order, for reproducibility)."""
@@ -90,6 +110,52 @@ class Scenario:
     sensor_delay: int = 0
     rate_limit: float | None = None
 
+    def __post_init__(self) -> None:
+        owner = f"Scenario({self.name!r})"
+        if not (isinstance(self.name, str) and self.name):
+            raise ValueError(f"Scenario.name must be a non-empty string, got {self.name!r}")
+        if self.initial_state is not None:
+            self._set("initial_state", _six(owner, "initial_state", self.initial_state))
+        _real(owner, "initial_center", self.initial_center)
+        self._set("initial_spread", _six(owner, "initial_spread", self.initial_spread, True))
+        _real(owner, "target", self.target)
+        if self.reference not in SCENARIO_REFERENCES:
+            raise ValueError(
+                f"{owner}.reference must be one of {SCENARIO_REFERENCES}, got {self.reference!r}"
+            )
+        validate_positive(owner, "move_duration", self.move_duration)
+        if self.parameter_ranges is not None and not isinstance(
+            self.parameter_ranges, ParameterRanges
+        ):
+            raise ValueError(
+                f"{owner}.parameter_ranges must be a ParameterRanges or None, "
+                f"got {self.parameter_ranges!r}"
+            )
+        if self.wind is not None:
+            self._check_wind(owner)
+        if self.sensor_noise is not None:
+            self._set("sensor_noise", _six(owner, "sensor_noise", self.sensor_noise, True))
+        delay = self.sensor_delay
+        if not isinstance(delay, (int, np.integer)) or isinstance(delay, bool) or delay < 0:
+            raise ValueError(f"{owner}.sensor_delay must be an integer >= 0, got {delay!r}")
+        if self.rate_limit is not None:
+            validate_positive(owner, "rate_limit", self.rate_limit)
+
+    def _set(self, name: str, value) -> None:
+        object.__setattr__(self, name, value)  # normalising a frozen field
+
+    def _check_wind(self, owner: str) -> None:
+        if not isinstance(self.wind, Mapping):
+            raise ValueError(
+                f"{owner}.wind must be a dict of DrydenGustWind kwargs or None, got {self.wind!r}"
+            )
+        try:
+            DrydenGustWind(**self.wind)
+        except TypeError as exc:  # an unknown keyword
+            raise ValueError(f"{owner}.wind: {exc}") from exc
+        except ValueError as exc:
+            raise ValueError(f"{owner}.wind: {exc}") from exc
+
     def draw_initial_state(self, rng: np.random.Generator) -> np.ndarray:
         if self.initial_state is not None:
             return np.array(self.initial_state, dtype=np.float64)
@@ -97,6 +163,29 @@ class Scenario:
         center = np.zeros(6)
         center[0] = self.initial_center
         return center + rng.uniform(-half, half)
+
+
+def _real(owner: str, name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from exc
+    if not math.isfinite(v):
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+    return v
+
+
+def _six(owner: str, name: str, values, nonnegative: bool = False) -> tuple:
+    """Six finite floats (``>= 0`` if ``nonnegative``), as a tuple."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}.{name} must be 6 real numbers, got {values!r}") from exc
+    if arr.shape != (6,) or not np.isfinite(arr).all():
+        raise ValueError(f"{owner}.{name} must be 6 finite numbers, got {values!r}")
+    if nonnegative and (arr < 0).any():
+        raise ValueError(f"{owner}.{name} must be >= 0 in every component, got {values!r}")
+    return tuple(arr.tolist())
 
 
 _NOISE = (1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3)
@@ -137,5 +226,5 @@ def get_scenario(name: str | Scenario | None) -> Scenario:
         return SCENARIOS["default"]
     try:
         return SCENARIOS[name]
-    except KeyError:
+    except (KeyError, TypeError):
         raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)}") from None

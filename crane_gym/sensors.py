@@ -19,6 +19,24 @@ from .params import validate_positive
 __all__ = ["PerfectSensor", "GaussianStateNoise", "StateDelay", "SensorChain"]
 
 
+def _reset_mask(indices, n: int) -> np.ndarray:
+    """``(n,)`` bool mask from a bool mask or a list of instance indices (as the
+    disturbances accept); ``ValueError`` on anything else."""
+    idx = np.asarray(indices)
+    if idx.dtype == bool:
+        if idx.shape != (n,):
+            raise ValueError(f"reset mask must have shape ({n},), got {idx.shape}")
+        return idx
+    if idx.size and not np.issubdtype(idx.dtype, np.integer):
+        raise ValueError(f"reset indices must be a bool mask or integers, got {indices!r}")
+    idx = idx.reshape(-1).astype(np.int64)
+    if idx.size and (idx.min() < -n or idx.max() >= n):
+        raise ValueError(f"reset indices must lie in [0, {n}), got {idx.tolist()}")
+    mask = np.zeros(n, dtype=bool)
+    mask[idx] = True
+    return mask
+
+
 class PerfectSensor:
     """Measures the true state."""
 
@@ -54,10 +72,15 @@ class GaussianStateNoise:
         if indices is None or len(self._rngs) != len(rngs):
             self._rngs = list(rngs)
             return
-        for i in np.flatnonzero(np.asarray(indices, dtype=bool)):
+        for i in np.flatnonzero(_reset_mask(indices, len(rngs))):
             self._rngs[i] = rngs[i]
 
     def measure(self, state: np.ndarray) -> np.ndarray:
+        if len(self._rngs) != len(state):
+            raise ValueError(
+                f"GaussianStateNoise has {len(self._rngs)} generators for {len(state)} "
+                "states; call reset(rngs, state) with one generator per instance first"
+            )
         noise = np.stack([rng.standard_normal(6) for rng in self._rngs])
         return state + noise * self.std
 
@@ -69,19 +92,20 @@ class StateDelay:
     """Returns the state measured ``substeps`` calls ago (the initial state until then)."""
 
     def __init__(self, substeps: int = 5):
-        if int(substeps) != substeps or substeps < 0:
+        integral = isinstance(substeps, (int, np.integer)) and not isinstance(substeps, bool)
+        if not integral or substeps < 0:
             raise ValueError(f"StateDelay.substeps must be an integer >= 0, got {substeps!r}")
         self.substeps = int(substeps)
         self._buffer = np.zeros((0, 0, 6))
         self._head = 0
 
     def reset(self, rngs, state, indices=None) -> None:
-        state = np.atleast_2d(state)
+        state = np.atleast_2d(np.asarray(state, dtype=np.float64))
         if indices is None or self._buffer.shape[1] != state.shape[0]:
             self._buffer = np.repeat(state[None], self.substeps + 1, axis=0)
             self._head = 0
             return
-        mask = np.asarray(indices, dtype=bool)
+        mask = _reset_mask(indices, state.shape[0])
         self._buffer[:, mask] = state[mask][None]
 
     def measure(self, state: np.ndarray) -> np.ndarray:
@@ -99,6 +123,11 @@ class SensorChain:
     """Applies sensor models in order: ``SensorChain(StateDelay(5), GaussianStateNoise())``."""
 
     def __init__(self, *models):
+        for i, m in enumerate(models):
+            if not (callable(getattr(m, "reset", None)) and callable(getattr(m, "measure", None))):
+                raise ValueError(
+                    f"SensorChain.models[{i}] must have reset() and measure(), got {m!r}"
+                )
         self.models = models
 
     def reset(self, rngs, state, indices=None) -> None:

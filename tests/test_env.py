@@ -283,7 +283,7 @@ BAD_ACTIONS = [
 ]
 
 
-@pytest.mark.parametrize("bad", BAD_ACTIONS, ids=lambda a: repr(a)[:30])
+@pytest.mark.parametrize("bad", BAD_ACTIONS, ids=[f"bad{i}" for i in range(len(BAD_ACTIONS))])
 def test_bad_action_raises_and_leaves_the_env_untouched(bad):
     env = DPCraneEnv()
     env.reset(seed=0)

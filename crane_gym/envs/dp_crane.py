@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import physics
+from .. import physics, straight_line
 from ..actuator import Actuator
 from ..constraints import ConstraintMonitor
 from ..disturbances import (
@@ -87,7 +87,7 @@ def _rk4_or_none(c, state, u, dt, t, matched, unmatched):
     """One float-path RK4 step, or ``None`` when a stage overflows: ``math.cos(inf)``
     raises where numpy would return NaN, and that is divergence, not a user error."""
     try:
-        return physics.rk4_step(math, c, state, u, dt, t, matched, unmatched)
+        return straight_line.rk4_step(c, state, u, dt, t, matched, unmatched)
     except OverflowError:
         return None
     except ValueError as exc:
@@ -216,6 +216,9 @@ class DPCraneEnv(gym.Env):
         self.matched_disturbance = self._default_matched(matched_disturbance)
         self.unmatched_disturbance = self._default_unmatched(unmatched_disturbance)
         limit = max_force if action_mode == "force" else max_voltage
+        if limit is not None:
+            name = "max_force" if action_mode == "force" else "max_voltage"
+            validate_positive("DPCraneEnv", name, limit)
         self.actuator = Actuator(action_mode, limit)
         self.force_scale = (
             self.actuator.limit
@@ -335,7 +338,7 @@ class DPCraneEnv(gym.Env):
 
     def step(self, action):
         u = float(self.actuator.input_from_action(self._check_action(action))[0])
-        return self.step_with(lambda state, t: u)
+        return self._advance(None, u)
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action)
@@ -356,7 +359,11 @@ class DPCraneEnv(gym.Env):
         Inputs are saturated at the actuator limit; a non-finite input raises
         ``ValueError`` before that substep is taken.
         """
-        diverged = self._integrate(input_fn)
+        return self._advance(input_fn, None)
+
+    def _advance(self, input_fn: InputFn | None, held: float | None):
+        """One control period driven by ``input_fn``, or by the ``held`` input when it is None."""
+        diverged = self._integrate(input_fn, held)
         reasons = self.constraints.reasons(self._state, np.array([diverged]))
         reason = reasons[0]
         terminated = bool(reason)
@@ -370,23 +377,26 @@ class DPCraneEnv(gym.Env):
             self.render()
         return obs, reward, terminated, truncated, info
 
-    def _integrate(self, input_fn: InputFn) -> bool:
+    def _integrate(self, input_fn: InputFn | None, held: float | None = None) -> bool:
         """Run ``n_substeps`` RK4 substeps in place; ``True`` if the state diverged."""
         state = tuple(float(s) for s in self._state)
         c, dt = self.coefs, self.dt
         matched = self.matched_disturbance.force
         diverged = False
         u, unmatched = self._last_input, tuple(self._last_unmatched)
+        if input_fn is None:  # step(): one held input, checked by _check_action
+            u = self.actuator.saturate(held)
         for _ in range(self.n_substeps):
             t = self._substep * dt
-            u = float(input_fn(np.array(state), t))
-            if not math.isfinite(u):
-                self._state = np.array(state)  # keep state and time consistent
-                raise ValueError(f"input_fn returned a non-finite input {u} at t={t}")
-            u = self.actuator.saturate(u)
-            unmatched = tuple(float(d) for d in self.unmatched_disturbance.sample(t)[0])
+            if input_fn is not None:
+                u = float(input_fn(np.array(state), t))
+                if not math.isfinite(u):
+                    self._state = np.array(state)  # keep state and time consistent
+                    raise ValueError(f"input_fn returned a non-finite input {u} at t={t}")
+                u = self.actuator.saturate(u)
+            unmatched = tuple(self.unmatched_disturbance.sample(t)[0].tolist())
             new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
-            if new is None or not all(math.isfinite(s) and abs(s) < BLOW_UP for s in new):
+            if new is None or not all(abs(s) < BLOW_UP for s in new):  # False for NaN too
                 diverged = True  # keep the last finite state
                 break
             state = new

@@ -3,22 +3,29 @@
 * :class:`ResidualAction` (``DPCraneResidual-v0``): the agent adds a residual force.
 * :class:`GainTuning` (``DPCraneTuning-v0``): the agent re-tunes theta, gamma (and
   optionally the lambdas) online.
+* :class:`ObservationNoise`, :class:`ObservationDelay` and :class:`ActionRateLimit`:
+  composable sensor and actuator wrappers for any of them (stack in any order).
 
 The batched pieces they share with a vector env live in :mod:`crane_gym.wrappers.core`.
 """
 
 from __future__ import annotations
 
+from .actuator import ActionRateLimit
 from .core import DEFAULT_RANGES, INTERNAL_NAMES, TuningSpec, internal_features, residual_force
 from .loop import ControllerLoopEnv
 from .residual import ResidualAction
+from .sensors import ObservationDelay, ObservationNoise
 from .tuning import GainTuning
 
 __all__ = [
     "DEFAULT_RANGES",
+    "ActionRateLimit",
     "INTERNAL_NAMES",
     "ControllerLoopEnv",
     "GainTuning",
+    "ObservationDelay",
+    "ObservationNoise",
     "ResidualAction",
     "TuningSpec",
     "internal_features",

@@ -1,0 +1,370 @@
+"""Benchmark policies on named scenarios with common random numbers.
+
+Example (regenerates ``docs/RESULTS.md`` and ``docs/figures/results_*``)::
+
+    python -m agents.benchmark --preset results
+
+or any mix::
+
+    python -m agents.benchmark --policies nsstc ismc zero agents/zoo/DPCraneResidual-v0 \\
+        --scenarios paper-zero random-ic --episodes 10 --out runs/benchmark
+
+Every policy runs episode ``k`` of a scenario with seed ``seed_start + k``: the same
+start (drawn from the seed, see :mod:`agents.scenarios`) and the same disturbance
+stream (``env.np_random`` seeded by ``reset(seed=...)``). Each policy runs on the env
+configuration it needs (baselines on ``DPCrane-v0`` with ``control_period=0.001``,
+agents on the env they were trained on) but every record is taken at the 1 kHz
+physics substep grid (:mod:`agents.rollout`), so all metrics compare like with like.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm.auto import tqdm
+
+from . import ZOO_DIR
+from .envs import check_env_id
+from .policies import PolicySpec, load_policy_spec
+from .rollout import SubstepRecorder, run_episode
+from .scenarios import BENCHMARK_SEED_START, SCENARIOS, Scenario, get_scenario
+from .stats import mean_ci, paired_difference
+
+__all__ = ["PRESETS", "BenchmarkResult", "build_parser", "main", "run_benchmark"]
+
+#: Per-episode metric columns, in output order (from ``crane_gym.metrics``).
+METRIC_COLUMNS = (
+    "mae_position",
+    "mse_position",
+    "mae_hook",
+    "mse_hook",
+    "mae_payload",
+    "mse_payload",
+    "mae_force",
+    "mse_force",
+    "mae_xi",
+    "mse_xi",
+    "settling_time",
+    "peak_hook",
+    "peak_payload",
+    "residual_hook",
+    "residual_payload",
+    "peak_force",
+    "force_total_variation",
+    "final_position_error",
+    "success",
+)
+#: Metrics compared pairwise against the reference policy (lower is better for all).
+PAIRED_METRICS = (
+    "mae_position",
+    "mse_position",
+    "mae_hook",
+    "mse_hook",
+    "mae_payload",
+    "mse_payload",
+    "peak_force",
+    "mae_force",
+    "force_total_variation",
+)
+#: Plot samples: every 10th substep (10 ms) is plenty for time responses.
+PLOT_STRIDE = 10
+
+PRESETS = {
+    "results": {
+        "policies": [
+            "nsstc",
+            "mstc",
+            "ismc",
+            "zero",
+            f"residual={ZOO_DIR / 'DPCraneResidual-v0'}",
+            f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
+        ],
+        "scenarios": ["paper-zero", "paper-nonzero", "random-ic"],
+        "episodes": 20,
+        "out": "docs/figures",
+        "report": "docs/RESULTS.md",
+        "probes": True,
+        "notes": str(ZOO_DIR / "NOTES.md"),
+    }
+}
+
+
+@dataclass
+class BenchmarkResult:
+    """Per-episode rows plus what the report and plots need."""
+
+    specs: list[PolicySpec]
+    scenarios: list[Scenario]
+    seeds: list[int]
+    rows: list[dict] = field(default_factory=list)
+    examples: dict = field(default_factory=dict)  # (policy, scenario) -> downsampled record
+    reference: str | None = None
+    probes: list[dict] = field(default_factory=list)
+
+    def values(self, policy: str, scenario: str, metric: str) -> np.ndarray:
+        rows = [r for r in self.rows if r["policy"] == policy and r["scenario"] == scenario]
+        rows.sort(key=lambda r: r["episode"])
+        return np.array([r.get(metric, math.nan) for r in rows], dtype=np.float64)
+
+    def summary(self) -> list[dict]:
+        """Mean with 95 % CI per scenario, policy and metric."""
+        out = []
+        for sc in self.scenarios:
+            for spec in self.specs:
+                for metric in METRIC_COLUMNS:
+                    v = self.values(spec.label, sc.name, metric)
+                    if v.size == 0 or np.isnan(v).all():
+                        continue
+                    mean, low, high = mean_ci(v)
+                    out.append(
+                        {
+                            "scenario": sc.name,
+                            "policy": spec.label,
+                            "metric": metric,
+                            "mean": mean,
+                            "ci_low": low,
+                            "ci_high": high,
+                            "n": int(v.size),
+                        }
+                    )
+        return out
+
+    def paired(self) -> list[dict]:
+        """Paired differences ``policy - reference`` with bootstrap 95 % CIs."""
+        if self.reference is None:
+            return []
+        out = []
+        for sc in self.scenarios:
+            for spec in self.specs:
+                if spec.label == self.reference:
+                    continue
+                for metric in PAIRED_METRICS:
+                    a = self.values(spec.label, sc.name, metric)
+                    b = self.values(self.reference, sc.name, metric)
+                    mean, low, high = paired_difference(a, b)
+                    out.append(
+                        {
+                            "scenario": sc.name,
+                            "policy": spec.label,
+                            "reference": self.reference,
+                            "metric": metric,
+                            "mean_difference": mean,
+                            "ci_low": low,
+                            "ci_high": high,
+                            "verdict": verdict(low, high),
+                            "n": int(a.size),
+                        }
+                    )
+        return out
+
+
+def verdict(low: float, high: float) -> str:
+    """Lower is better: ``better`` if the whole CI is below zero, ``worse`` if above."""
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return "n/a"
+    if high < 0.0:
+        return "better"
+    if low > 0.0:
+        return "worse"
+    return "no significant difference"
+
+
+def _downsample(traj) -> dict:
+    s = slice(None, None, PLOT_STRIDE)
+    return {
+        "t": traj.t[s],
+        "state": traj.state[s],
+        "force": traj.force[s],
+        "xi": None if traj.xi is None else traj.xi[s],
+        "target": traj.target,
+    }
+
+
+def _make_env(spec: PolicySpec, duration: float | None):
+    kwargs = dict(spec.env_kwargs)
+    if duration is not None:
+        kwargs["episode_duration"] = duration
+    return gym.make(spec.env_id, **kwargs)
+
+
+def run_benchmark(
+    specs: Sequence[PolicySpec],
+    scenarios: Sequence[Scenario],
+    episodes: int,
+    seed_start: int = BENCHMARK_SEED_START,
+    duration: float | None = None,
+    reference: str | None = "nsstc",
+    progress: bool = True,
+) -> BenchmarkResult:
+    """Run every policy on every scenario for ``episodes`` seeded episodes."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    labels = [s.label for s in specs]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"policy labels must be unique, got {labels}; use label=path")
+    seeds = [seed_start + k for k in range(episodes)]
+    result = BenchmarkResult(
+        list(specs), list(scenarios), seeds, reference=reference if reference in labels else None
+    )
+    bar = tqdm(total=len(specs) * len(scenarios) * episodes, disable=not progress, unit="ep")
+    with bar:
+        for spec in specs:
+            env = _make_env(spec, duration)
+            policy = spec.build(env)
+            recorder = SubstepRecorder(env, spec.xi_source(env, policy))
+            for sc in scenarios:
+                bar.set_description(f"{spec.label} / {sc.name}")
+                for k, seed in enumerate(seeds):
+                    traj, ret, info = run_episode(
+                        env, policy, recorder, seed, sc.reset_options(seed)
+                    )
+                    result.rows.append(_row(spec, sc, k, seed, traj, ret, info))
+                    if k == 0:
+                        result.examples[(spec.label, sc.name)] = _downsample(traj)
+                    bar.update()
+            env.close()
+    return result
+
+
+def run_probes(result: BenchmarkResult, duration: float | None = None) -> list[dict]:
+    """:func:`agents.probes.authority_probes` for every agent env in the run (once per
+    env id and kwargs), on the first scenario and seed."""
+    from .probes import authority_probes
+
+    rows, done = [], set()
+    for spec in result.specs:
+        key = (spec.env_id, repr(sorted(spec.env_kwargs.items())))
+        if spec.kind != "model" or key in done:
+            continue
+        done.add(key)
+        kwargs = dict(spec.env_kwargs)
+        if duration is not None:
+            kwargs["episode_duration"] = duration
+        probe = authority_probes(spec.env_id, kwargs, result.scenarios[0], result.seeds[0])
+        rows += [{"policy": spec.label, "scenario": result.scenarios[0].name, **r} for r in probe]
+    return rows
+
+
+def _row(spec, sc, k, seed, traj, ret, info) -> dict:
+    from crane_gym.metrics import episode_metrics
+
+    metrics = episode_metrics(traj)
+    row = {
+        "policy": spec.label,
+        "scenario": sc.name,
+        "episode": k,
+        "seed": seed,
+        "return": float(ret),
+        "terminated": bool(traj.terminated),
+        "termination_reason": info.get("termination_reason", ""),
+        "duration": float(traj.t[-1] - traj.t[0] + (traj.t[1] - traj.t[0])),
+    }
+    row.update({m: metrics.get(m, math.nan) for m in METRIC_COLUMNS})
+    return row
+
+
+# Command line ---------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="crane-benchmark",
+        description="Benchmark baselines and trained agents on named crane scenarios.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--preset", choices=sorted(PRESETS), help="a named full configuration")
+    p.add_argument(
+        "--policies",
+        nargs="+",
+        help="nsstc, mstc, ismc, zero, or [label=]path to a saved SB3 model (.zip or folder)",
+    )
+    p.add_argument("--scenarios", nargs="+", help=f"from {sorted(SCENARIOS)}")
+    p.add_argument("--episodes", type=int, help="episodes (seeds) per policy and scenario")
+    p.add_argument("--seed-start", type=int, default=BENCHMARK_SEED_START)
+    p.add_argument("--duration", type=float, default=None, help="episode length [s] override")
+    p.add_argument("--reference", default="nsstc", help="policy the paired differences use")
+    p.add_argument("--model-env", default=None, help="env id for models without config.yml")
+    p.add_argument("--out", help="folder for the CSV/JSON/Markdown/figures")
+    p.add_argument("--prefix", default="results_", help="file name prefix of the outputs")
+    p.add_argument("--report", default=None, help="also write a full Markdown report here")
+    p.add_argument("--notes", default=None, help="Markdown included in the report as is")
+    p.add_argument("--plots", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument(
+        "--probes",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="measure the control authority of each agent's env (agents.probes)",
+    )
+    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)
+    return p
+
+
+def _resolve_args(args, parser):
+    preset = PRESETS.get(args.preset, {})
+    for key in ("policies", "scenarios", "episodes", "out", "report", "probes", "notes"):
+        if getattr(args, key) is None and key in preset:
+            setattr(args, key, preset[key])
+    args.policies = args.policies or ["nsstc", "mstc", "ismc", "zero"]
+    args.scenarios = args.scenarios or ["paper-zero", "paper-nonzero", "random-ic"]
+    args.episodes = 10 if args.episodes is None else args.episodes
+    args.out = args.out or "runs/benchmark"
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.duration is not None and not args.duration > 0:
+        parser.error(f"--duration must be > 0, got {args.duration}")
+    try:
+        scenarios = [get_scenario(n) for n in args.scenarios]
+        specs = [load_policy_spec(p, args.model_env) for p in args.policies]
+        for spec in specs:
+            check_env_id(spec.env_id)
+    except ValueError as exc:
+        parser.error(str(exc))
+    return specs, scenarios
+
+
+def command_line(argv: Sequence[str]) -> str:
+    return " ".join(["python -m agents.benchmark", *argv])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(argv)
+    specs, scenarios = _resolve_args(args, parser)
+    started = time.perf_counter()
+    result = run_benchmark(
+        specs,
+        scenarios,
+        args.episodes,
+        seed_start=args.seed_start,
+        duration=args.duration,
+        reference=args.reference,
+        progress=args.progress_bar,
+    )
+    if args.probes:
+        result.probes = run_probes(result, duration=args.duration)
+    from .report import write_outputs
+
+    written = write_outputs(
+        result,
+        Path(args.out),
+        prefix=args.prefix,
+        command=command_line(argv),
+        report=Path(args.report) if args.report else None,
+        plots=args.plots,
+        notes_file=Path(args.notes) if args.notes else None,
+    )
+    print(f"benchmark of {len(result.rows)} episodes took {time.perf_counter() - started:.0f} s")
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+# SAC hyperparameters for crane-gym (rl-zoo3 format: one key per env id, `default`
+# for any other id). Usable as is with
+#   python -m rl_zoo3.train --algo sac --gym-packages crane_gym --env DPCraneResidual-v0 \
+#       --conf-file agents/hyperparams/sac.yml
+
+default: &sac_default
+  n_timesteps: !!float 2e5
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.01
+  train_freq: 8
+  gradient_steps: 8
+  ent_coef: auto
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+DPCrane-v0:
+  <<: *sac_default
+  env_wrapper: agents.wrappers.RandomizedStart
+
+DPCraneNominal-v0:
+  <<: *sac_default
+  env_wrapper: agents.wrappers.RandomizedStart
+
+# The shipped agents (agents/zoo/): 32 native vector envs, a 50 ms agent step (the
+# controller still runs every 1 ms inside it), one gradient step per 4 transitions.
+# ForceBudget penalises applied force beyond a budget so the residual does not add
+# its push on top of the controller's initial force peak.
+DPCraneResidual-v0: &sac_in_the_loop
+  <<: *sac_default
+  env_wrapper:
+    - agents.wrappers.RandomizedStart
+    - agents.wrappers.ForceBudget
+  env_kwargs:
+    control_period: 0.05
+    residual_scale: 0.4
+  n_timesteps: !!float 3e5
+  n_envs: 32
+  learning_starts: 6400
+  train_freq: 1
+  gradient_steps: 8
+  gamma: 0.98
+
+DPCraneTuning-v0:
+  <<: *sac_in_the_loop
+  env_kwargs:
+    control_period: 0.05
+  n_timesteps: !!float 1.5e5

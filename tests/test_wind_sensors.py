@@ -1,0 +1,473 @@
+"""Wind on the payload (Dryden gusts, its physics) and the batched sensor models."""
+
+import math
+
+import numpy as np
+import pytest
+from test_physics import LARGE_SWING, point_positions
+
+from crane_gym import TABLE2, physics
+from crane_gym.disturbances import DrydenGustWind, NoWind, UniformUnmatchedDisturbance
+from crane_gym.sensors import GaussianStateNoise, PerfectSensor, SensorChain, StateDelay
+
+NO_UNMATCHED = (0.0, 0.0, 0.0)
+
+
+def gust_series(wind, times):
+    """Gust ``u_g = w - V`` at each time, one row per time (``(len(times), N)``)."""
+    n = len(wind._rngs)
+    return np.array([wind.speed(np.full(n, t)) - wind.mean_speed for t in times])
+
+
+def expected_gusts(wind, seed, cells):
+    """The AR(1) recursion written out from the generator: the stationary draw, then
+    one innovation per grid cell; entry ``k`` is the gust in cell ``k``."""
+    rng = np.random.default_rng(seed)
+    u = rng.normal(0.0, wind.sigma)
+    out = np.empty(cells)
+    for k in range(cells):
+        u = wind.phi * u + wind.sigma * math.sqrt(1.0 - wind.phi**2) * rng.normal()
+        out[k] = u
+    return out
+
+
+# Dryden gust process ----------------------------------------------------------------
+def test_gust_parameters_follow_the_documented_formulas():
+    w = DrydenGustWind(mean_speed=8.0, intensity=0.15, length_scale=40.0, period=0.02)
+    assert w.sigma == pytest.approx(0.15 * 8.0)
+    assert w.phi == pytest.approx(math.exp(-0.02 * 8.0 / 40.0))
+    assert w.drag_gain == pytest.approx(0.5 * 1.225 * 1.2 * 0.5)
+
+
+def test_gust_is_stationary_with_sigma_and_ar1_autocorrelation():
+    """One long seeded run: mean 0, std ``intensity * V``, autocorrelation ``phi^k``.
+
+    A short length scale (correlation time L/V = 0.1 s) gives ~3000 correlation
+    times in 600 s; tolerances are 5 standard errors of the AR(1) estimators.
+    """
+    wind = DrydenGustWind(mean_speed=5.0, intensity=0.2, length_scale=0.5, period=0.01)
+    wind.reset([np.random.default_rng(2024)])
+    n = 60_000
+    g = np.array([wind.speed(k * wind.period)[0] for k in range(n)]) - wind.mean_speed
+    sigma, phi = wind.sigma, wind.phi
+    assert sigma == pytest.approx(1.0)
+    se_mean = sigma * math.sqrt((1 + phi) / (1 - phi) / n)
+    se_std = sigma * math.sqrt((1 + phi**2) / (1 - phi**2) / (2 * n))
+    assert abs(g.mean()) < 5 * se_mean
+    assert abs(g.std() - sigma) < 5 * se_std
+    x = g - g.mean()
+    for lag in (1, 5, 20):
+        acf = np.dot(x[:-lag], x[lag:]) / np.dot(x, x)
+        # Bartlett's formula for an AR(1) process.
+        var = (1 + phi**2) * (1 - phi ** (2 * lag)) / (1 - phi**2) - 2 * lag * phi ** (2 * lag)
+        assert abs(acf - phi**lag) < 5 * math.sqrt(var / n), (lag, acf, phi**lag)
+
+
+def test_default_gust_law_over_many_instances():
+    """Defaults (5 m/s, 20 %, L = 20 m): each instance starts in the stationary law,
+    the correlation over 5 s is ``exp(-5 V / L)`` and the mean drag force is
+    ``0.5 rho C_d A (V^2 + sigma^2)`` (the wind never reverses at 5 sigma)."""
+    n = 2000
+    wind = DrydenGustWind()
+    wind.reset([np.random.default_rng(s) for s in range(n)])
+    start = wind.speed(np.zeros(n)) - wind.mean_speed
+    force_start = wind.drag_gain * (start + wind.mean_speed) ** 2
+    later = wind.speed(np.full(n, 5.0)) - wind.mean_speed
+    sigma = wind.sigma
+    assert sigma == pytest.approx(1.0)
+    for g in (start, later):
+        assert abs(g.mean()) < 5 * sigma / math.sqrt(n)
+        assert abs(g.std() - sigma) < 5 * sigma / math.sqrt(2 * n)
+    rho = np.corrcoef(start, later)[0, 1]
+    expected = math.exp(-5.0 * 5.0 / 20.0)
+    assert abs(rho - expected) < 5 * (1 - expected**2) / math.sqrt(n)
+    mean_force = wind.drag_gain * (wind.mean_speed**2 + sigma**2)
+    assert mean_force == pytest.approx(9.555, abs=1e-9)  # the value in the docstring
+    se_force = force_start.std() / math.sqrt(n)
+    assert abs(force_start.mean() - mean_force) < 5 * se_force
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.0005, 0.01, 0.03])
+def test_gust_does_not_depend_on_how_often_it_is_sampled(dt):
+    """Cell ``k`` holds the ``k``-th AR(1) value whatever the sampling times:
+    finer, equal and coarser than the grid (skipped cells still draw)."""
+    wind = DrydenGustWind(period=0.01)
+    seed, cells = 7, 120
+    wind.reset([np.random.default_rng(seed)])
+    expected = expected_gusts(wind, seed, cells)
+    steps = np.arange(int(round(cells * wind.period / dt)))
+    got = gust_series(wind, steps * dt)[:, 0]
+    cell = np.floor(steps * dt / wind.period + 1e-9).astype(int)
+    np.testing.assert_allclose(got, expected[cell], rtol=0, atol=1e-12)
+
+
+def test_gust_is_held_within_a_cell():
+    wind = DrydenGustWind(period=0.01)
+    wind.reset([np.random.default_rng(3)])
+    g = gust_series(wind, np.arange(30) * 0.001)[:, 0]
+    for first in (0, 10, 20):
+        assert np.all(g[first : first + 10] == g[first])
+    assert g[0] != g[10] != g[20]
+
+
+def test_gust_instances_are_independent_and_match_single_runs():
+    seeds = (10, 11, 12)
+    times = np.arange(400) * 0.01
+    wind = DrydenGustWind(length_scale=1.0)
+    wind.reset([np.random.default_rng(s) for s in seeds])
+    batch = gust_series(wind, times)
+    for i, seed in enumerate(seeds):
+        alone = DrydenGustWind(length_scale=1.0)
+        alone.reset([np.random.default_rng(seed)])
+        np.testing.assert_array_equal(batch[:, i], gust_series(alone, times)[:, 0])
+    assert not np.array_equal(batch[:, 0], batch[:, 1])
+    # Long uncorrelated runs: cross-correlation ~ N(0, ~(1+phi^2)/(1-phi^2)/n).
+    wind = DrydenGustWind(length_scale=0.5)
+    wind.reset([np.random.default_rng(s) for s in (100, 101)])
+    pair = gust_series(wind, np.arange(20_000) * 0.01)
+    phi = wind.phi
+    se = math.sqrt((1 + phi**2) / (1 - phi**2) / len(pair))
+    assert abs(np.corrcoef(pair.T)[0, 1]) < 5 * se
+
+
+def test_gust_reset_with_same_seed_reproduces_and_masks_restart_one_instance():
+    times = np.arange(50) * 0.003
+    wind = DrydenGustWind()
+    wind.reset([np.random.default_rng(s) for s in (1, 2, 3)])
+    first = gust_series(wind, times)
+    wind.reset([np.random.default_rng(s) for s in (1, 2, 3)])
+    np.testing.assert_array_equal(gust_series(wind, times), first)
+
+    for indices in ([False, True, False], [1]):
+        before = wind.speed(np.full(3, times[-1]))
+        wind.reset([np.random.default_rng(s) for s in (1, 2, 3)], indices)
+        now = wind.speed(np.array([times[-1], 0.0, times[-1]]))
+        assert now[0] == before[0] and now[2] == before[2]
+        assert now[1] - wind.mean_speed == first[0, 1]  # instance 1 replays from t = 0
+
+
+def test_wind_force_is_drag_of_the_wind_speed_and_a_float_time_serves_a_batch():
+    wind = DrydenGustWind(mean_speed=-4.0, intensity=0.1)  # wind blowing towards -x
+    wind.reset([np.random.default_rng(s) for s in range(4)])
+    t = 0.25
+    w = wind.speed(np.full(4, t))
+    np.testing.assert_array_equal(wind.sample(np.full(4, t)), wind.drag_gain * w * np.abs(w))
+    assert np.all(wind.sample(np.full(4, t)) < 0)
+    np.testing.assert_array_equal(wind.sample(t), wind.sample(np.full(4, t)))
+
+
+def test_grid_processes_accept_one_float_time_for_a_batch():
+    """``sample(t)`` with a float ``t`` for ``N > 1`` instances broadcasts the time."""
+    d = UniformUnmatchedDisturbance()
+    d.reset([np.random.default_rng(s) for s in range(3)])
+    float_time = d.sample(0.013)
+    d.reset([np.random.default_rng(s) for s in range(3)])
+    np.testing.assert_array_equal(float_time, d.sample(np.full(3, 0.013)))
+
+
+def test_zero_intensity_is_a_steady_wind_and_nowind_is_zero():
+    wind = DrydenGustWind(mean_speed=3.0, intensity=0.0)
+    wind.reset([np.random.default_rng(0)])
+    np.testing.assert_array_equal(gust_series(wind, np.arange(20) * 0.01), 0.0)
+    none = NoWind()
+    none.reset([np.random.default_rng(0)] * 2)
+    np.testing.assert_array_equal(none.sample(np.zeros(2)), np.zeros(2))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"mean_speed": float("nan")}, "mean_speed"),
+        ({"mean_speed": "breezy"}, "mean_speed"),
+        ({"intensity": -0.1}, "intensity"),
+        ({"length_scale": 0.0}, "length_scale"),
+        ({"air_density": -1.0}, "air_density"),
+        ({"drag_coefficient": float("inf")}, "drag_coefficient"),
+        ({"area": 0.0}, "area"),
+        ({"period": 0.0}, "period"),
+    ],
+)
+def test_wind_rejects_bad_parameters_naming_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=f"DrydenGustWind.{field}"):
+        DrydenGustWind(**kwargs)
+
+
+# Wind physics ------------------------------------------------------------------------
+def payload_x(p, q):
+    return point_positions(p, q)[2][0]
+
+
+def test_payload_force_enters_as_the_payload_jacobian_transpose():
+    """Generalised wind force ``M (q''_F - q''_0)`` equals ``F_w d(payload x)/dq``
+    (a central difference of the independent geometry), and its power is
+    ``F_w d(payload x)/dt``."""
+    p = TABLE2
+    c = physics.coefficients(p, friction=True)
+    rng = np.random.default_rng(11)
+    h = 1e-6
+    for _ in range(10):
+        x, v, th, wh, tp, wp = state = tuple(
+            float(s) for s in rng.uniform([-1, -1, -1.2, -2, -1.2, -2], [3, 1, 1.2, 2, 1.2, 2])
+        )
+        F = float(rng.uniform(-30, 30))
+        q = np.array([x, th, tp])
+        grad = np.array(
+            [(payload_x(p, q + h * e) - payload_x(p, q - h * e)) / (2 * h) for e in np.eye(3)]
+        )
+        with_wind = physics.derivatives(math, c, state, 10.0, 1.0, NO_UNMATCHED, F)
+        without = physics.derivatives(math, c, state, 10.0, 1.0, NO_UNMATCHED)
+        a, b, cc, d, e, f = physics.mass_matrix_entries(math, c, th, tp)
+        M = np.array([[a, b, cc], [b, d, e], [cc, e, f]])
+        generalised = M @ (np.array(with_wind[1::2]) - np.array(without[1::2]))
+        np.testing.assert_allclose(generalised, F * grad, rtol=1e-8, atol=1e-8)
+        qdot = np.array([v, wh, wp])
+        extra_power = physics.mechanical_power(
+            math, c, state, 10.0, 1.0, NO_UNMATCHED, F
+        ) - physics.mechanical_power(math, c, state, 10.0, 1.0, NO_UNMATCHED)
+        speed = (payload_x(p, q + h * qdot) - payload_x(p, q - h * qdot)) / (2 * h)
+        assert extra_power == pytest.approx(F * speed, rel=1e-8, abs=1e-9)
+
+
+@pytest.mark.parametrize("wind_force", [5.0, -20.0, 60.0])
+def test_constant_wind_static_equilibrium_matches_statics(wind_force):
+    """A horizontal force ``F`` on the payload, cart held by ``-F``: statics gives
+    ``tan th_h = F / ((m_h + m_p) g)`` (the upper rope carries both weights) and
+    ``tan th_p = F / (m_p g)``. There every acceleration must vanish, and only there."""
+    p = TABLE2
+    c = physics.coefficients(p, friction=True)
+    th = math.atan(wind_force / ((p.m_h + p.m_p) * p.g))
+    tp = math.atan(wind_force / (p.m_p * p.g))
+    state = (0.7, 0.0, th, 0.0, tp, 0.0)
+    acc = physics.derivatives(math, c, state, -wind_force, 0.0, NO_UNMATCHED, wind_force)[1::2]
+    np.testing.assert_allclose(acc, 0.0, atol=1e-12)
+    off = (0.7, 0.0, th * 0.9, 0.0, tp, 0.0)
+    acc_off = physics.derivatives(math, c, off, -wind_force, 0.0, NO_UNMATCHED, wind_force)
+    assert abs(acc_off[3]) > 1e-3  # a wrong angle is not an equilibrium
+
+
+def simulate_with_work(
+    c, state, dt, steps, input_of_time, wind_of_time=None, unmatched_of_time=None, matched=None
+):
+    """RK4 run with the work of every non-conservative input integrated alongside,
+    using the RK4 stage weights on ``physics.mechanical_power`` (as
+    ``tests/test_physics.py``): ``E - E0 - W`` is then an O(dt^4) quantity.
+
+    Inputs are callables of the substep start time, held over the substep. Returns
+    ``(residual, scale, energies)``: the largest ``|E - E0 - W|``, ``E0 + int |P| dt``
+    and the energy after each step.
+    """
+    E0 = physics.energy(math, c, state)
+    work = total = residual = 0.0
+    energies = np.empty(steps)
+    for k in range(steps):
+        t, half = k * dt, 0.5 * dt
+        u = input_of_time(t)
+        wind = None if wind_of_time is None else wind_of_time(t)
+        D = NO_UNMATCHED if unmatched_of_time is None else unmatched_of_time(t)
+        d0, dh, d1 = (0.0, 0.0, 0.0) if matched is None else (matched(t + s) for s in (0, half, dt))
+        k1 = physics.derivatives(math, c, state, u, d0, D, wind)
+        s2 = tuple(s + half * q for s, q in zip(state, k1))
+        k2 = physics.derivatives(math, c, s2, u, dh, D, wind)
+        s3 = tuple(s + half * q for s, q in zip(state, k2))
+        k3 = physics.derivatives(math, c, s3, u, dh, D, wind)
+        s4 = tuple(s + dt * q for s, q in zip(state, k3))
+        powers = [
+            physics.mechanical_power(math, c, s, u, d, D, wind)
+            for s, d in ((state, d0), (s2, dh), (s3, dh), (s4, d1))
+        ]
+        step_work = dt / 6.0 * (powers[0] + 2 * powers[1] + 2 * powers[2] + powers[3])
+        work += step_work
+        total += abs(step_work)
+        state = physics.rk4_step(math, c, state, u, dt, t, matched, D, wind)
+        energies[k] = physics.energy(math, c, state)
+        residual = max(residual, abs(energies[k] - E0 - work))
+    return residual, E0 + total, energies
+
+
+def test_work_energy_balance_with_gusty_wind_on():
+    """Friction, a held cart force, the unmatched grid and Dryden gusts all at once."""
+    c = physics.coefficients(TABLE2, friction=True)
+
+    def run(dt):
+        wind = DrydenGustWind(mean_speed=5.0, intensity=0.3, length_scale=2.0)
+        wind.reset([np.random.default_rng(5)])
+        grid = UniformUnmatchedDisturbance()
+        grid.reset([np.random.default_rng(6)])
+        return simulate_with_work(
+            c,
+            LARGE_SWING,
+            dt,
+            int(round(2.0 / dt)),
+            lambda t: 40.0 * math.sin(2.0 * 0.01 * math.floor(t / 0.01 + 1e-9)),
+            wind_of_time=lambda t: float(wind.sample(t)[0]),
+            unmatched_of_time=lambda t: tuple(grid.sample(t)[0].tolist()),
+        )
+
+    coarse, scale, _ = run(2e-3)
+    fine, _, _ = run(1e-3)
+    assert fine / scale <= 1e-10  # a missing wind-power term would give ~1e-2
+    assert 16 / 1.3 <= coarse / fine <= 16 * 1.3  # RK4's O(dt^4)
+
+
+def test_work_energy_would_fail_without_the_wind_power_term():
+    """Guards the test above: the balance computed without the payload force's power
+    misses by far more than the tolerance."""
+    c = physics.coefficients(TABLE2, friction=True)
+    dt, steps = 1e-3, 1000
+    _, scale, energies = simulate_with_work(c, LARGE_SWING, dt, steps, lambda t: 0.0, lambda t: 9.0)
+    _, _, no_wind = simulate_with_work(c, LARGE_SWING, dt, steps, lambda t: 0.0)
+    assert np.abs(energies - no_wind).max() / scale > 1e-4
+
+
+# Sensors -----------------------------------------------------------------------------
+def state_sequence(n, count, seed=0):
+    return np.random.default_rng(seed).normal(size=(count, n, 6))
+
+
+def test_perfect_sensor_is_the_identity():
+    s = state_sequence(2, 1)[0]
+    sensor = PerfectSensor()
+    sensor.reset(None, s)
+    np.testing.assert_array_equal(sensor.measure(s), s)
+
+
+@pytest.mark.parametrize("k", [0, 1, 5])
+def test_state_delay_is_exactly_k_calls(k):
+    seq = state_sequence(3, 20)
+    initial = np.full((3, 6), 9.0)
+    delay = StateDelay(k)
+    delay.reset(None, initial)
+    for j, s in enumerate(seq):
+        want = seq[j - k] if j >= k else initial
+        np.testing.assert_array_equal(delay.measure(s), want)
+
+
+@pytest.mark.parametrize("indices", [[False, True, False], [1], np.array([1])])
+def test_state_delay_partial_reset_restarts_only_the_masked_instance(indices):
+    k = 3
+    seq = state_sequence(3, 12)
+    delay = StateDelay(k)
+    delay.reset(None, seq[0])
+    for s in seq[:6]:
+        delay.measure(s)
+    fresh = np.full((3, 6), -4.0)
+    delay.reset(None, fresh, indices)
+    for j in range(6, 12):
+        out = delay.measure(seq[j])
+        np.testing.assert_array_equal(out[[0, 2]], seq[j - k][[0, 2]])
+        want = fresh[1] if j - k < 6 else seq[j - k][1]
+        np.testing.assert_array_equal(out[1], want)
+
+
+def test_gaussian_noise_statistics_per_channel():
+    std = np.array([1e-3, 5e-3, 2e-3, 0.0, 1e-2, 5e-3])
+    noise = GaussianStateNoise(std)
+    n, calls = 4, 5000
+    noise.reset([np.random.default_rng(s) for s in range(n)], np.zeros((n, 6)))
+    state = np.arange(n * 6, dtype=float).reshape(n, 6)
+    err = np.array([noise.measure(state) - state for _ in range(calls)]).reshape(-1, 6)
+    m = len(err)
+    np.testing.assert_array_equal(err[:, 3], 0.0)  # zero std: exact channel
+    live = std > 0
+    assert np.all(np.abs(err[:, live].mean(0)) < 5 * std[live] / math.sqrt(m))
+    assert np.all(np.abs(err[:, live].std(0) / std[live] - 1) < 5 / math.sqrt(2 * m))
+    corr = np.corrcoef(err[:, live].T)
+    assert np.abs(corr - np.eye(live.sum())).max() < 5 / math.sqrt(m)
+
+
+def test_gaussian_noise_is_seeded_per_instance_and_partially_resettable():
+    std = GaussianStateNoise.DEFAULT_STD
+    state = np.zeros((3, 6))
+
+    def run(sensor, calls=5):
+        return np.array([sensor.measure(state) for _ in range(calls)])
+
+    a = GaussianStateNoise()
+    a.reset([np.random.default_rng(s) for s in (1, 2, 3)], state)
+    first = run(a)
+    for i, seed in enumerate((1, 2, 3)):  # instance i is its own generator's stream
+        rng = np.random.default_rng(seed)
+        want = np.array([rng.standard_normal(6) * std for _ in range(5)])
+        np.testing.assert_array_equal(first[:, i], want)
+    for indices in ([True, False, False], [0]):
+        a.reset([np.random.default_rng(s) for s in (1, 2, 3)], state, indices)
+        again = run(a)
+        np.testing.assert_array_equal(again[:, 0], first[:, 0])  # restarted
+        assert not np.array_equal(again[:, 1], first[:, 1])  # continued
+
+
+def test_chain_order_matters_delay_then_noise_vs_noise_then_delay():
+    """Delay-then-noise measures ``s[j-k] + n[j]`` (fresh noise every call);
+    noise-then-delay measures ``s[j-k] + n[j-k]`` and the exact initial state first."""
+    k, std, seed = 2, np.full(6, 0.1), 4
+    seq = state_sequence(1, 10)
+    initial = seq[0]
+    rng = np.random.default_rng(seed)
+    draws = np.array([rng.standard_normal(6) * std for _ in range(len(seq))])[:, None]
+
+    def chain(*models):
+        c = SensorChain(*models)
+        c.reset([np.random.default_rng(seed)], initial)
+        return np.array([c.measure(s) for s in seq])
+
+    delay_noise = chain(StateDelay(k), GaussianStateNoise(std))
+    noise_delay = chain(GaussianStateNoise(std), StateDelay(k))
+    for j in range(len(seq)):
+        delayed = seq[j - k] if j >= k else initial
+        np.testing.assert_allclose(delay_noise[j], delayed + draws[j], rtol=0, atol=1e-15)
+        want = seq[j - k] + draws[j - k] if j >= k else initial
+        np.testing.assert_allclose(noise_delay[j], want, rtol=0, atol=1e-15)
+
+
+def test_chain_partial_reset_restarts_every_model_for_the_masked_instance_only():
+    k, std, seeds = 2, np.full(6, 0.1), (20, 21)
+    seq = state_sequence(2, 8)
+
+    def fresh_chain():
+        c = SensorChain(StateDelay(k), GaussianStateNoise(std))
+        c.reset([np.random.default_rng(s) for s in seeds], seq[0])
+        return c
+
+    reference = fresh_chain()
+    expected = np.array([reference.measure(s) for s in seq])
+    chain = fresh_chain()
+    for s in seq[:5]:
+        chain.measure(s)
+    chain.reset([np.random.default_rng(s) for s in seeds], seq[0], [False, True])
+    got = np.array([chain.measure(s) for s in seq[5:8]])
+    restarted = fresh_chain()
+    want_restarted = np.array([restarted.measure(s) for s in seq[5:8]])
+    # Instance 0 goes on as if nothing happened; instance 1 starts over (held initial
+    # state in its delay line, the first draws of its new generator).
+    np.testing.assert_array_equal(got[:, 0], expected[5:8, 0])
+    np.testing.assert_array_equal(got[:, 1], want_restarted[:, 1])
+    assert not np.array_equal(got[:, 1], expected[5:8, 1])
+
+
+@pytest.mark.parametrize(
+    ("build", "match"),
+    [
+        (lambda: GaussianStateNoise([1e-3] * 5), "GaussianStateNoise.std"),
+        (lambda: GaussianStateNoise([1e-3] * 5 + [-1.0]), r"GaussianStateNoise.std\[5\]"),
+        (lambda: GaussianStateNoise([1e-3] * 5 + [float("nan")]), r"std\[5\]"),
+        (lambda: StateDelay(-1), "StateDelay.substeps"),
+        (lambda: StateDelay(2.5), "StateDelay.substeps"),
+        (lambda: StateDelay(float("nan")), "StateDelay.substeps"),
+        (lambda: StateDelay(True), "StateDelay.substeps"),
+        (lambda: SensorChain(StateDelay(1), "noise"), r"SensorChain.models\[1\]"),
+    ],
+)
+def test_sensors_reject_bad_arguments_naming_the_field(build, match):
+    with pytest.raises(ValueError, match=match):
+        build()
+
+
+def test_sensor_reset_rejects_out_of_range_indices_and_unreset_noise():
+    delay = StateDelay(1)
+    delay.reset(None, np.zeros((2, 6)))
+    with pytest.raises(ValueError, match="indices"):
+        delay.reset(None, np.zeros((2, 6)), [5])
+    with pytest.raises(ValueError, match="mask"):
+        delay.reset(None, np.zeros((2, 6)), [True, False, True])
+    with pytest.raises(ValueError, match="reset"):
+        GaussianStateNoise().measure(np.zeros((2, 6)))
