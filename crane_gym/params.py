@@ -8,14 +8,20 @@ from dataclasses import asdict, dataclass, fields, replace
 __all__ = ["TABLE2", "CraneParams", "validate_positive"]
 
 
-def validate_positive(owner: str, name: str, value: float, allow_zero: bool = False) -> None:
-    """Raise ``ValueError`` naming ``owner.name`` unless ``value`` is finite and positive."""
+def finite_real(owner: str, name: str, value) -> float:
+    """``value`` as a float; ``ValueError`` naming ``owner.name`` unless it is a finite real."""
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from exc
     if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} must be finite, got {v}")
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+    return v
+
+
+def validate_positive(owner: str, name: str, value: float, allow_zero: bool = False) -> None:
+    """Raise ``ValueError`` naming ``owner.name`` unless ``value`` is finite and positive."""
+    v = finite_real(owner, name, value)
     if v < 0.0 or (v == 0.0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{owner}.{name} must be {bound}, got {v}")

@@ -13,23 +13,12 @@ referenced to zero.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from .params import finite_real as _finite
 from .params import validate_positive
 
 __all__ = ["REFERENCE_KINDS", "QuinticReference", "StepReference", "WaypointReference"]
-
-
-def _finite(owner: str, name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-    return v
 
 
 def _pack(t, position, velocity) -> np.ndarray:
