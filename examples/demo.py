@@ -1,0 +1,56 @@
+"""The README's demo: the paper's controllers against the shipped agents.
+
+    python examples/demo.py                 # a few minutes on 2 cores
+    python examples/demo.py --episodes 10   # tighter confidence intervals
+
+Runs ``agents.benchmark`` on the paper's two cases (zero initial state and
+``X0 = [1.5, 0.4, 0.1, 0, 0.1, 0.1]``, 1 m target, perturbed plant) with common
+random numbers: ISMC, MSTC-ISM, NSSTC-ISM and every trained agent found in
+``agents/zoo/``. It prints the metrics tables (means with 95 % confidence
+intervals, paired differences against NSSTC-ISM) and writes CSV/JSON and plots
+to ``demo_output/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from agents.benchmark import main as benchmark_main
+
+ZOO = Path(__file__).resolve().parents[1] / "agents" / "zoo"
+AGENTS = {"residual": "DPCraneResidual-v0", "tuning": "DPCraneTuning-v0"}
+
+
+def shipped_agents() -> list[str]:
+    """``label=path`` for each agent that has a saved model in the zoo."""
+    return [
+        f"{label}={ZOO / env_id}"
+        for label, env_id in AGENTS.items()
+        if (ZOO / env_id / "model.zip").is_file()
+    ]
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=Path("demo_output"))
+    args = parser.parse_args(argv)
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    policies = ["nsstc", "mstc", "ismc", *shipped_agents()]
+    benchmark_main([
+        "--policies", *policies,
+        "--scenarios", "paper-zero", "paper-nonzero",
+        "--episodes", str(args.episodes),
+        "--out", str(args.out),
+        "--prefix", "demo_",
+        "--no-probes",
+    ])
+    print()
+    print((args.out / "demo_tables.md").read_text())
+    print(f"plots and per-episode results: {args.out}/")
+
+
+if __name__ == "__main__":
+    main()
