@@ -13,6 +13,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 import crane_gym
 from crane_gym import TABLE2, physics, straight_line
 from crane_gym.disturbances import PaperMatchedDisturbance
+from crane_gym.scenarios import SCENARIOS
 from crane_gym.vector import DPCraneVectorEnv
 
 #: Agreement required: |vector - scalar| <= TOL * (1 + |scalar|). Absolute for O(1)
@@ -114,6 +115,46 @@ def test_vector_env_equals_scalar_envs_through_terminations_and_autoresets(env_i
     reasons, (terminations, truncations) = run_pair(scalar, vector, 1000, bang_bang)
     assert REASONS_SEEN.get(env_id, {"rail_limit", "sway_limit"}) <= reasons
     assert terminations >= 1 and truncations >= 2
+
+
+def _scenario_acted(name, info):
+    """Each scenario visibly acts in the pinned runs (else the equality proves little)."""
+    sc = SCENARIOS[name]
+    if sc.parameter_ranges is not None:
+        assert len(set(info["plant"]["L2"].tolist())) == N  # a different plant per instance
+    if sc.wind is not None:
+        assert (info["disturbance"]["wind"][info["_state"]] > 0).all()
+    if sc.sensor_noise is not None or sc.sensor_delay:
+        assert not np.array_equal(info["measured_state"], info["state"])
+    if sc.rate_limit is not None:  # from 0 N at reset, bang-bang commands of 2.5 kN
+        assert (np.abs(info["input"]) <= sc.rate_limit * info["time"] + 1e-9).all()
+    if sc.reference == "s-curve":
+        moving = info["time"] < sc.move_duration
+        assert (info["reference"][moving, 1] != 0).any()
+
+
+@pytest.mark.parametrize("env_id", ["DPCrane-v0", "DPCraneResidual-v0"])
+@pytest.mark.parametrize("name", sorted(set(SCENARIOS) - {"default"}))  # default: above
+def test_vector_env_equals_scalar_envs_under_every_scenario(env_id, name):
+    """300 bang-bang steps through terminations and autoresets: the scenario's draws
+    (initial state, plant, wind, sensor) and its reference, sensor and rate limit
+    are the same in the native vector env as in N scalar envs (measured deviation:
+    <= 7e-15 relative)."""
+    kwargs = {**TERMINATING, **ENDING.get(env_id, {}), "scenario": name}
+    scalar, vector = scalar_and_vector(env_id, **kwargs)
+    _, (terminations, truncations) = run_pair(scalar, vector, 300, bang_bang)
+    assert terminations + truncations >= 5
+    vector.reset(seed=1)
+    for _ in range(5):
+        *_, info = vector.step(bang_bang(np.random.default_rng(1)))
+    _scenario_acted(name, info)
+
+
+@pytest.mark.parametrize("env_id", ["DPCraneNominal-v0", "DPCraneTuning-v0"])
+def test_vector_env_equals_scalar_envs_under_the_stress_scenario(env_id):
+    kwargs = {**TERMINATING, **ENDING.get(env_id, {}), "scenario": "stress"}
+    scalar, vector = scalar_and_vector(env_id, **kwargs)
+    run_pair(scalar, vector, 300, bang_bang)
 
 
 def test_vector_env_equals_scalar_envs_with_default_settings():

@@ -14,16 +14,27 @@ from .. import physics, straight_line
 from ..actuator import Actuator
 from ..constraints import ConstraintMonitor
 from ..disturbances import (
+    DrydenGustWind,
     NoMatchedDisturbance,
     NoUnmatchedDisturbance,
     PaperMatchedDisturbance,
     UniformUnmatchedDisturbance,
 )
 from ..params import TABLE2, CraneParams, validate_positive
-from ..reference import StepReference
+from ..reference import QuinticReference, StepReference
 from ..reward import QuadraticCost
+from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, Scenario, get_scenario
+from ..sensors import GaussianStateNoise, SensorChain, StateDelay
 
-__all__ = ["OBSERVATION_NAMES", "PAPER_NONZERO_STATE", "PAPER_ZERO_STATE", "DPCraneEnv"]
+__all__ = [
+    "OBSERVATION_NAMES",
+    "PAPER_NONZERO_STATE",
+    "PAPER_ZERO_STATE",
+    "DPCraneEnv",
+    "episode_streams",
+    "scenario_sensor",
+    "scenario_wind",
+]
 
 #: Observation layout (see the class docstring's table).
 OBSERVATION_NAMES = (
@@ -36,15 +47,62 @@ OBSERVATION_NAMES = (
     "payload_position_error",
     "last_force_fraction",
 )
-#: The paper's initial states (Sect. 4); both track a 1 m target.
-PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
+# The paper's initial states (Sect. 4; both track a 1 m target) are
+# ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE``, defined in crane_gym.scenarios.
 
 #: A state component beyond this magnitude counts as a numerical blow-up.
 BLOW_UP = 1e9
 #: Random initial states are uniform in ``[-half, half]`` per component (paper order).
 INITIAL_STATE_HALF_WIDTH = np.array([0.05, 0.05, 0.02, 0.02, 0.02, 0.02])
 InputFn = Callable[[np.ndarray, float], float]
+#: Child generators spawned from an episode's generator at every reset, in this order.
+EPISODE_STREAMS = ("plant", "wind", "sensor")
+
+
+def episode_streams(rng: np.random.Generator) -> list[np.random.Generator]:
+    """The per-episode child generators of :data:`EPISODE_STREAMS` (plant, wind, sensor).
+
+    ``Generator.spawn`` derives them from ``rng``'s seed sequence without drawing
+    from ``rng``, so the initial state and the unmatched disturbance (drawn from
+    ``rng`` itself) are the same whichever components a scenario switches on, and
+    one component's draws never shift another's. A generator without a seed
+    sequence falls back to seeding the children from ``rng``'s own draws.
+    """
+    try:
+        return rng.spawn(len(EPISODE_STREAMS))
+    except (TypeError, ValueError):
+        seeds = rng.integers(0, 2**63, size=len(EPISODE_STREAMS))
+        return [np.random.default_rng(int(s)) for s in seeds]
+
+
+def scenario_wind(scenario: Scenario, wind):
+    """The wind object: ``wind`` if given (needs ``reset``/``sample``), else the
+    scenario's :class:`~crane_gym.disturbances.DrydenGustWind`, else ``None`` (off)."""
+    if wind is not None:
+        if not all(callable(getattr(wind, m, None)) for m in ("reset", "sample")):
+            raise ValueError(f"wind must have reset(rngs, indices) and sample(t), got {wind!r}")
+        return wind
+    return None if scenario.wind is None else DrydenGustWind(**scenario.wind)
+
+
+def scenario_sensor(scenario: Scenario, sensor):
+    """The sensor model: ``sensor`` if given (needs ``reset``/``measure``), else the
+    scenario's delay then noise (:class:`~crane_gym.sensors.SensorChain`), else
+    ``None`` (a perfect sensor)."""
+    if sensor is not None:
+        if not all(callable(getattr(sensor, m, None)) for m in ("reset", "measure")):
+            raise ValueError(
+                f"sensor must have reset(rngs, state, indices) and measure(state), got {sensor!r}"
+            )
+        return sensor
+    parts = []
+    if scenario.sensor_delay:
+        parts.append(StateDelay(scenario.sensor_delay))
+    if scenario.sensor_noise is not None:
+        parts.append(GaussianStateNoise(scenario.sensor_noise))
+    if not parts:
+        return None
+    return parts[0] if len(parts) == 1 else SensorChain(*parts)
 
 
 def build_observation(state, reference_state, last_force, params: CraneParams, force_scale):
@@ -83,11 +141,11 @@ def observation_bounds(rail_limits, params: CraneParams) -> np.ndarray:
     )
 
 
-def _rk4_or_none(c, state, u, dt, t, matched, unmatched):
+def _rk4_or_none(c, state, u, dt, t, matched, unmatched, payload_force=None):
     """One float-path RK4 step, or ``None`` when a stage overflows: ``math.cos(inf)``
     raises where numpy would return NaN, and that is divergence, not a user error."""
     try:
-        return straight_line.rk4_step(c, state, u, dt, t, matched, unmatched)
+        return straight_line.rk4_step(c, state, u, dt, t, matched, unmatched, payload_force)
     except OverflowError:
         return None
     except ValueError as exc:
@@ -137,20 +195,65 @@ class DPCraneEnv(gym.Env):
     | 7   | last applied cart force / force limit          | 1               | -     |
 
     Row 6 is ``x + L1 sin th_h + L2 sin th_p - x_d`` with the nominal lengths.
-    The true 6-state is in ``info["state"]`` (float64).
+    ``x_d, x'_d`` are the reference ``X^d(t)`` at the current time (a constant
+    target for the step reference). The observation is built from the *measured*
+    state (``info["measured_state"]``: the true state unless a sensor model is on);
+    the true 6-state is in ``info["state"]`` (float64).
 
     ## Rewards
 
-    A normalised quadratic cost (:class:`crane_gym.reward.QuadraticCost`), per step:
+    A normalised quadratic cost (:class:`crane_gym.reward.QuadraticCost`) of the
+    *true* state against ``X^d(t)``, per step:
     ``-(1.0 (e_x/1 m)^2 + 0.25 (th_h/0.1)^2 + 0.25 (th_p/0.1)^2 + 0.05 (F_c/max_force)^2)``,
     each normalised term capped at 100. Pass ``reward_fn=`` to replace it.
 
     ## Starting State
 
-    Uniform in ``[-0.05, 0.05]`` for ``x`` and ``x'`` and ``[-0.02, 0.02]`` for the
-    angles and rates; the target is 1 m. ``reset(options=...)`` accepts
-    ``"initial_state"`` (6 floats, paper order) and ``"target"`` (float, m); the
-    paper's cases are ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE`` with target 1.
+    The scenario's (default: uniform in ``[-0.05, 0.05]`` for ``x`` and ``x'`` and
+    ``[-0.02, 0.02]`` for the angles and rates; the target is 1 m).
+    ``reset(options=...)`` accepts ``"initial_state"`` (6 floats, paper order) and
+    ``"target"`` (float, m), which override the scenario's; the paper's cases are
+    ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE`` with target 1 (or
+    ``scenario="paper-zero"``/``"paper-nonzero"``).
+
+    ## Scenarios
+
+    ``scenario=`` (a name from :data:`crane_gym.scenarios.SCENARIOS` or a
+    :class:`~crane_gym.scenarios.Scenario`; table in ``docs/SCENARIOS.md``) sets the
+    start, the target, the reference and the realistic components below. The
+    default, ``"default"``, is the paper's perturbed crane with a step reference.
+
+    * **Per-episode draws**, in this order at every reset: the initial state from
+      ``env.np_random`` (unless fixed by the scenario or the reset option); then
+      three child generators spawned from ``env.np_random`` (``Generator.spawn``,
+      which draws nothing from it): plant, wind, sensor. The unmatched disturbance
+      draws from ``env.np_random`` itself as time advances. So a seed gives the
+      same start, unmatched disturbance, plant and gusts under every scenario that
+      has them, and under every policy (common random numbers).
+    * **Mismatch** (``parameter_ranges``): the plant integrated this episode is
+      drawn around ``params``; ``nominal_params`` (observation row 6, the
+      controllers of the residual/tuning envs) stay fixed, so the mismatch is real.
+      ``info["plant"]`` is the plant of the episode (a dict of floats), ``env.params``
+      the same ``CraneParams``. ``force_scale`` stays that of ``params``.
+    * **Reference** (``reference``): ``"step"`` to the target, or ``"s-curve"``: a
+      :class:`~crane_gym.reference.QuinticReference` from the initial cart position
+      to the target over ``move_duration`` seconds. The observation's error rows,
+      the reward and the in-loop controllers (with ``[x_d', x_d'']`` as feed-forward)
+      use ``X^d(t)``; ``info["reference"]`` is ``X^d`` now.
+    * **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` force on
+      the payload, sampled at each substep start and held over it (like the
+      unmatched disturbance); ``info["disturbance"]["wind"]`` is the last one [N].
+    * **Sensors** (``sensor_delay`` substeps, then ``sensor_noise``): the sensor
+      reads the state after every substep; it starts at the true initial state (the
+      reset observation and the controllers' ``e(0)`` are exact). The agent's
+      observation and ``step_with``'s ``input_fn`` get the reading; reward,
+      termination and ``info["state"]`` use the true state.
+    * **Rate limit** (``rate_limit``, N/s or V/s): the applied input moves at most
+      ``rate_limit * dt`` per substep towards the saturated command
+      (:class:`~crane_gym.actuator.Actuator`); ``info["input"]`` is the applied one.
+
+    The ``wind=``, ``sensor=`` and ``rate_limit=`` arguments (and the disturbance
+    objects) replace the scenario's component when given.
 
     ## Episode End
 
@@ -176,13 +279,22 @@ class DPCraneEnv(gym.Env):
     | ``control_period`` | ``0.01`` | env step [s], a multiple of ``dt`` |
     | ``episode_duration`` | ``10.0`` | time limit [s] (truncation) |
     | ``rail_limits`` | ``(-2, 4)`` | allowed cart positions [m] |
-    | ``target`` | ``1.0`` | default target position [m] |
+    | ``target`` | scenario's (1.0) | default target position [m] |
     | ``reward_fn`` | ``QuadraticCost()`` | callable of (e_x, th_h, th_p, F/F_max) |
     | ``render_mode`` | ``None`` | ``"human"`` or ``"rgb_array"`` |
+    | ``scenario`` | ``"default"`` | a scenario name or :class:`~crane_gym.scenarios.Scenario` |
+    | ``wind`` | scenario's (none) | payload wind, an object with ``reset``/``sample`` |
+    | ``sensor`` | scenario's (perfect) | sensor model with ``reset``/``measure`` |
+    | ``rate_limit`` | scenario's (none) | actuator slew limit [N/s or V/s] |
+
+    Bad arguments raise ``ValueError`` naming the field: an unknown scenario (the
+    message lists the names), a scenario whose target, fixed initial state or
+    random-start centre lies off this env's rail, a random sway spread reaching
+    the sway limit.
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release; scenarios added without changing the default episode.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -203,23 +315,39 @@ class DPCraneEnv(gym.Env):
         control_period: float = 0.01,
         episode_duration: float = 10.0,
         rail_limits=(-2.0, 4.0),
-        target: float = 1.0,
+        target: float | None = None,
         reward_fn=None,
         render_mode: str | None = None,
+        scenario: str | Scenario = "default",
+        wind=None,
+        sensor=None,
+        rate_limit: float | None = None,
     ):
         if not isinstance(params, CraneParams):
             raise ValueError(f"params must be a CraneParams, got {type(params).__name__}")
+        self.scenario = get_scenario(scenario)
+        self.base_params = params  # the centre of a scenario's plant draws
         self.params = params
         self.nominal_params = params if nominal_params is None else nominal_params
+        if not isinstance(self.nominal_params, CraneParams):
+            raise ValueError(
+                f"nominal_params must be a CraneParams, got {type(self.nominal_params).__name__}"
+            )
         self.perturbed = bool(perturbed)
         self.friction = self.perturbed if friction is None else bool(friction)
         self.matched_disturbance = self._default_matched(matched_disturbance)
         self.unmatched_disturbance = self._default_unmatched(unmatched_disturbance)
+        self.wind = scenario_wind(self.scenario, wind)
+        self.sensor = scenario_sensor(self.scenario, sensor)
         limit = max_force if action_mode == "force" else max_voltage
         if limit is not None:
             name = "max_force" if action_mode == "force" else "max_voltage"
             validate_positive("DPCraneEnv", name, limit)
-        self.actuator = Actuator(action_mode, limit)
+        if rate_limit is None:
+            rate_limit = self.scenario.rate_limit
+        else:
+            validate_positive("DPCraneEnv", "rate_limit", rate_limit)
+        self.actuator = Actuator(action_mode, limit, rate_limit)
         self.force_scale = (
             self.actuator.limit
             if action_mode == "force"
@@ -231,7 +359,10 @@ class DPCraneEnv(gym.Env):
         self.episode_duration = float(episode_duration)
         self.max_substeps = int(round(self.episode_duration / self.dt))
         self.constraints = ConstraintMonitor(rail_limits)
-        self._default_target = self._check_target(target)
+        self._default_target = self._check_target(
+            self.scenario.target if target is None else target
+        )
+        self._check_scenario_start()
         self.reference = StepReference(self._default_target)
         self.reward_fn = QuadraticCost() if reward_fn is None else reward_fn
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -249,6 +380,9 @@ class DPCraneEnv(gym.Env):
         self.observation_space = spaces.Box(-bound, bound, dtype=np.float32)
         self._renderer = None
         self._state = np.zeros(6)
+        self._measured = self._state
+        self._plant_info = self._plant_dict(self.params)
+        self._last_wind = 0.0
         self._substep = 0
         self._last_force = 0.0
         self._last_input = 0.0
@@ -266,6 +400,41 @@ class DPCraneEnv(gym.Env):
         if disturbance is not None:
             return disturbance
         return UniformUnmatchedDisturbance() if self.perturbed else NoUnmatchedDisturbance()
+
+    def _check_scenario_start(self) -> None:
+        """The scenario's initial states must lie inside the constraints of this env."""
+        sc, monitor = self.scenario, self.constraints
+        owner = f"scenario {sc.name!r}"
+        if sc.initial_state is not None:
+            if monitor.reasons(np.array(sc.initial_state))[0]:
+                raise ValueError(
+                    f"{owner}: initial_state {list(sc.initial_state)} violates the constraints "
+                    f"(rail_limits={monitor.rail_limits}, |sway| < {monitor.sway_limit})"
+                )
+            return
+        # A random start may straddle a rail edge (it then terminates at once, which
+        # tests use); its centre must lie on the rail and its sways inside the limit.
+        lo, hi = monitor.rail_limits
+        spread = sc.initial_spread
+        if not lo <= sc.initial_center <= hi:
+            raise ValueError(
+                f"{owner}: initial_center ({sc.initial_center}) must lie on the rail [{lo}, {hi}] m"
+            )
+        if max(spread[2], spread[4]) >= monitor.sway_limit:
+            raise ValueError(
+                f"{owner}: initial_spread of the sway angles must be < {monitor.sway_limit} rad, "
+                f"got {spread[2]}, {spread[4]}"
+            )
+
+    @staticmethod
+    def _plant_dict(params: CraneParams) -> dict[str, float]:
+        return {name: float(value) for name, value in params.as_dict().items()}
+
+    def make_reference(self, start: float, target: float):
+        """The scenario's ``X^d(t)`` from cart position ``start`` to ``target``."""
+        if self.scenario.reference == "s-curve":
+            return QuinticReference(start, target, self.scenario.move_duration)
+        return StepReference(target)
 
     @staticmethod
     def _validate_timing(dt, control_period):
@@ -287,6 +456,11 @@ class DPCraneEnv(gym.Env):
         return self._state.copy()
 
     @property
+    def measured_state(self) -> np.ndarray:
+        """What the sensor reads now (the true state under a perfect sensor; a copy)."""
+        return self._measured.copy()
+
+    @property
     def time(self) -> float:
         return self._substep * self.dt
 
@@ -303,15 +477,24 @@ class DPCraneEnv(gym.Env):
             raise ValueError(
                 f"unknown reset option(s) {sorted(unknown)}; allowed: 'initial_state', 'target'"
             )
-        self.reference = StepReference(
-            self._check_target(options.get("target", self._default_target))
-        )
+        target = self._check_target(options.get("target", self._default_target))
+        # Draw order (documented in the class docstring): initial state from
+        # np_random, child streams spawned from it, plant, then the streams' resets.
         self._state = self._initial_state(options.get("initial_state"))
+        plant_rng, wind_rng, sensor_rng = episode_streams(self.np_random)
+        self._draw_plant(plant_rng)
+        self.reference = self.make_reference(float(self._state[0]), target)
         self._substep = 0
         self._last_force = self._last_input = self._last_friction = 0.0
         self.unmatched_disturbance.reset([self.np_random])
         self._last_matched = float(self.matched_disturbance.force(0.0))
         self._last_unmatched = np.zeros(3)
+        self._last_wind = 0.0
+        if self.wind is not None:
+            self.wind.reset([wind_rng])
+        if self.sensor is not None:
+            self.sensor.reset([sensor_rng], self._state[None])
+        self._measured = self._state  # the sensor starts at the true initial state
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._info()
@@ -323,10 +506,19 @@ class DPCraneEnv(gym.Env):
             raise ValueError(f"target must lie on the rail [{lo}, {hi}] m, got {target!r}")
         return t
 
+    def _draw_plant(self, rng: np.random.Generator) -> None:
+        ranges = self.scenario.parameter_ranges
+        if ranges is None:
+            return
+        self.params = ranges.sample(self.base_params, rng)
+        self.coefs = physics.coefficients(
+            self.params, friction=self.friction, voltage_input=self.actuator.voltage_input
+        )
+        self._plant_info = self._plant_dict(self.params)
+
     def _initial_state(self, initial_state) -> np.ndarray:
         if initial_state is None:
-            half = INITIAL_STATE_HALF_WIDTH
-            return self.np_random.uniform(-half, half)
+            return self.scenario.draw_initial_state(self.np_random)
         s = np.asarray(initial_state, dtype=np.float64)
         if s.shape != (6,) or not np.isfinite(s).all():
             raise ValueError(
@@ -356,8 +548,10 @@ class DPCraneEnv(gym.Env):
         """Advance one control period, asking ``input_fn(state, t)`` for the physical
         input (force [N] or voltage [V]) at every substep. Used by wrappers that run
         a controller at the substep rate; ``step`` holds one input over the period.
-        Inputs are saturated at the actuator limit; a non-finite input raises
-        ``ValueError`` before that substep is taken.
+        ``state`` is the *measured* state (the true one under a perfect sensor).
+        Inputs are saturated at the actuator limit (and rate limited, if the
+        actuator has a rate limit); a non-finite input raises ``ValueError`` before
+        that substep is taken.
         """
         return self._advance(input_fn, None)
 
@@ -382,30 +576,44 @@ class DPCraneEnv(gym.Env):
         state = tuple(float(s) for s in self._state)
         c, dt = self.coefs, self.dt
         matched = self.matched_disturbance.force
+        wind, sensor, actuator = self.wind, self.sensor, self.actuator
+        max_change = actuator.max_change(dt)
         diverged = False
-        u, unmatched = self._last_input, tuple(self._last_unmatched)
+        u, unmatched, wind_force = self._last_input, tuple(self._last_unmatched), self._last_wind
+        measured = self._measured
+        command = u
         if input_fn is None:  # step(): one held input, checked by _check_action
-            u = self.actuator.saturate(held)
+            command = actuator.saturate(held)
         for _ in range(self.n_substeps):
             t = self._substep * dt
             if input_fn is not None:
-                u = float(input_fn(np.array(state), t))
-                if not math.isfinite(u):
+                seen = np.array(state) if sensor is None else measured.copy()
+                command = float(input_fn(seen, t))
+                if not math.isfinite(command):
                     self._state = np.array(state)  # keep state and time consistent
-                    raise ValueError(f"input_fn returned a non-finite input {u} at t={t}")
-                u = self.actuator.saturate(u)
+                    self._measured = self._state if sensor is None else measured
+                    raise ValueError(f"input_fn returned a non-finite input {command} at t={t}")
+                command = actuator.saturate(command)
+            u = command if max_change is None else actuator.rate_limited(command, u, max_change)
             unmatched = tuple(self.unmatched_disturbance.sample(t)[0].tolist())
-            new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
+            if wind is None:
+                new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
+            else:  # the gust force is held over the substep, like the unmatched draw
+                wind_force = float(wind.sample(t)[0])
+                new = _rk4_or_none(c, state, u, dt, t, matched, unmatched, wind_force)
             if new is None or not all(abs(s) < BLOW_UP for s in new):  # False for NaN too
                 diverged = True  # keep the last finite state
                 break
             state = new
             self._substep += 1
+            if sensor is not None:
+                measured = sensor.measure(np.array(state)[None])[0]
         self._state = np.array(state)
-        self._record_inputs(u, unmatched)
+        self._measured = self._state if sensor is None else measured
+        self._record_inputs(u, unmatched, wind_force)
         return diverged
 
-    def _record_inputs(self, u, unmatched) -> None:
+    def _record_inputs(self, u, unmatched, wind_force=0.0) -> None:
         """Input-side signals at the end of the period, for ``info``."""
         v = self._state[1]
         self._last_input = u
@@ -413,11 +621,12 @@ class DPCraneEnv(gym.Env):
         self._last_friction = float(physics.friction_force(math, self.coefs, v))
         self._last_matched = float(self.matched_disturbance.force(self.time))
         self._last_unmatched = np.array(unmatched, dtype=np.float64)
+        self._last_wind = float(wind_force)
 
     def _observation(self) -> np.ndarray:
         ref = self.reference.state(self.time)[None]
         obs = build_observation(
-            self._state[None],
+            self._measured[None],
             ref,
             np.array([self._last_force]),
             self.nominal_params,
@@ -443,7 +652,11 @@ class DPCraneEnv(gym.Env):
             "disturbance": {
                 "matched": self._last_matched,
                 "unmatched": self._last_unmatched.copy(),
+                "wind": self._last_wind,
             },
+            "reference": self.reference.state(self.time),
+            "measured_state": self._measured.copy(),
+            "plant": dict(self._plant_info),
         }
 
     # Rendering ------------------------------------------------------------

@@ -83,17 +83,23 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         if not hasattr(self, "controller"):
             return  # the base constructor does not reset
         everyone = bool(mask.all())
-        self.controller.reset(self._state, self.reference_state(), None if everyone else mask)
+        self.controller.reset(self._measured, self.reference_state(), None if everyone else mask)
         self._last_baseline[mask] = 0.0
         self._last_applied[mask] = 0.0
 
     # Stepping -------------------------------------------------------------
     def _run_step(self, force_fn, stepping: np.ndarray):
         ctrl, actuator, nominal = self.controller, self.actuator, self.nominal_params
-        reference = self.reference_state()  # a step reference: constant within the step
+        moving = self.scenario.reference == "s-curve"
+        step_reference = None if moving else self.reference_state()  # constant in the step
 
         def input_fn(state: np.ndarray, t: np.ndarray) -> np.ndarray:
-            baseline = ctrl.compute(state, reference)
+            # ``state`` is the measured state; X^d(t) and its feed-forward per substep.
+            if moving:
+                reference = self.reference_state(t)
+                baseline = ctrl.compute(state, reference, self.reference_rate(reference, t))
+            else:
+                baseline = ctrl.compute(state, step_reference)
             applied = force_fn(baseline)
             # Record only running instances, as a scalar env stops at divergence.
             running = self._integrating
@@ -116,7 +122,9 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
     # Observation and info ---------------------------------------------------
     def _observations(self) -> np.ndarray:
         crane_obs = super()._observations()
-        ev = self.controller.evaluate(self._state, self.reference_state())
+        reference = self.reference_state()
+        rate = self.reference_rate(reference, self.time)
+        ev = self.controller.evaluate(self._measured, reference, rate)
         extra = internal_features(ev.xi, ev.w, ev.force, self.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
         out = np.concatenate(parts, axis=1).astype(np.float32)

@@ -24,6 +24,10 @@ Conventions (Gymnasium 1.x):
   instance terminated).
 * Every instance has its own generator: initial states and unmatched-disturbance
   draws are independent across instances.
+* Scenarios (``scenario=``) behave as in the scalar env, per instance: each
+  instance draws its start, plant (written into per-instance coefficient arrays),
+  gusts and sensor noise from its own generator in the scalar env's order, so the
+  vector env equals ``N`` scalar envs under every scenario too.
 * A non-finite or wrongly shaped action raises ``ValueError`` before anything
   moves. A diverging instance terminates with ``"non_finite_state"`` and keeps its
   last finite state; the other instances are unaffected.
@@ -41,8 +45,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import physics, straight_line
-from ..envs.dp_crane import BLOW_UP, INITIAL_STATE_HALF_WIDTH, DPCraneEnv, build_observation
+from ..envs.dp_crane import BLOW_UP, DPCraneEnv, build_observation, episode_streams
 from ..params import TABLE2, CraneParams
+from ..reference import _quintic
 
 __all__ = ["DPCraneVectorEnv", "VectorInputFn"]
 
@@ -50,7 +55,7 @@ __all__ = ["DPCraneVectorEnv", "VectorInputFn"]
 VectorInputFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 #: Attributes that differ between instances (``get_attr`` returns one value per instance).
-PER_INSTANCE_ATTRS = ("state", "time", "target", "np_random", "params")
+PER_INSTANCE_ATTRS = ("state", "measured_state", "time", "target", "np_random", "params")
 
 
 class DPCraneVectorEnv(VectorEnv):
@@ -104,13 +109,20 @@ class DPCraneVectorEnv(VectorEnv):
         self.reward_fn = template.reward_fn
         self.matched_disturbance = template.matched_disturbance
         self.unmatched_disturbance = template.unmatched_disturbance
+        self.scenario = template.scenario
+        self.wind, self.sensor = template.wind, template.sensor
         self.dt, self.n_substeps = template.dt, template.n_substeps
         self.control_period = template.control_period
         self.episode_duration = template.episode_duration
         self.max_substeps = template.max_substeps
         self.friction = template.friction
         self.perturbed = template.perturbed
-        self.coefs, self._actuator_params, self.force_scale = self._plant_arrays(plants)
+        self._base_plants = list(plants)
+        self._plants = list(plants)
+        randomised = self.scenario.parameter_ranges is not None
+        self.coefs, self._actuator_params, self.force_scale = self._plant_arrays(
+            plants, per_instance=randomised
+        )
         self._rk4 = straight_line.BatchedRK4(self.coefs, self.num_envs)
 
         self.single_action_space = template.action_space
@@ -125,6 +137,14 @@ class DPCraneVectorEnv(VectorEnv):
         self._substep = np.zeros(n, dtype=np.int64)
         self._episode_steps = np.zeros(n, dtype=np.int64)
         self._targets = np.full(n, template.target)
+        self._ref_start = np.zeros(n)
+        self._measured = np.zeros((n, 6))
+        self._last_wind = np.zeros(n)
+        self._wind_rngs: list = [None] * n
+        self._sensor_rngs: list = [None] * n
+        self._plant_info = {
+            k: np.array([float(getattr(p, k)) for p in plants]) for k in TABLE2.as_dict()
+        }
         self._last_input = np.zeros(n)
         self._last_force = np.zeros(n)
         self._last_friction = np.zeros(n)
@@ -176,14 +196,17 @@ class DPCraneVectorEnv(VectorEnv):
                 raise ValueError(f"params[{i}] must be a CraneParams, got {type(p).__name__}")
         return plants
 
-    def _plant_arrays(self, plants):
-        """Coefficients, actuator parameters and force scale: floats when all plants are equal."""
+    def _coefs_of(self, plant: CraneParams) -> physics.Coefficients:
         voltage = self.actuator.voltage_input
+        return physics.coefficients(plant, friction=self.friction, voltage_input=voltage)
 
-        def coefs_of(p):
-            return physics.coefficients(p, friction=self.friction, voltage_input=voltage)
+    def _plant_arrays(self, plants, per_instance: bool = False):
+        """Coefficients, actuator parameters and force scale: floats when all plants are
+        equal (and not ``per_instance``, which a scenario's per-episode draws need)."""
+        voltage = self.actuator.voltage_input
+        coefs_of = self._coefs_of
 
-        if all(p == plants[0] for p in plants):
+        if not per_instance and all(p == plants[0] for p in plants):
             p0 = plants[0]
             scale = self._template.force_scale
             return coefs_of(p0), p0, scale
@@ -214,11 +237,39 @@ class DPCraneVectorEnv(VectorEnv):
     def params(self) -> list[CraneParams]:
         return list(self._plants)
 
+    @property
+    def measured_state(self) -> np.ndarray:
+        """The ``(N, 6)`` states the sensor reads (the true ones without a sensor model)."""
+        return self._measured.copy()
+
+    def _reference_shape(self, t):
+        tau = (np.asarray(t, dtype=np.float64) - 0.0) / self.scenario.move_duration
+        return _quintic(tau)
+
     def reference_state(self, t=None) -> np.ndarray:
-        """Desired ``(N, 6)`` states (the paper's step reference at each instance's target)."""
+        """Desired ``(N, 6)`` states ``X^d(t)`` at times ``t`` (default: each instance's
+        time): the step to each target, or the scenario's S-curve from each start
+        (the same arithmetic as :class:`~crane_gym.reference.QuinticReference`)."""
         ref = np.zeros((self.num_envs, 6))
-        ref[:, 0] = self._targets
+        if self.scenario.reference != "s-curve":
+            ref[:, 0] = self._targets
+            return ref
+        pos, vel, _ = self._reference_shape(self.time if t is None else t)
+        dist = self._targets - self._ref_start
+        ref[:, 0] = self._ref_start + dist * pos
+        ref[:, 1] = dist * vel / self.scenario.move_duration
         return ref
+
+    def reference_rate(self, reference: np.ndarray, t) -> np.ndarray | None:
+        """``dX^d/dt`` rows ``[x_d', x_d'', 0, 0, 0, 0]`` (``None`` for a step), the
+        controllers' feed-forward, as :func:`crane_gym.wrappers.loop.reference_rate`."""
+        if self.scenario.reference != "s-curve":
+            return None
+        _, _, acc = self._reference_shape(t)
+        rate = np.zeros_like(reference)
+        rate[:, 0] = reference[:, 1]
+        rate[:, 1] = (self._targets - self._ref_start) * acc / self.scenario.move_duration**2
+        return rate
 
     # Seeding and reset ----------------------------------------------------
     def _seeds(self, seed) -> list[int | None]:
@@ -304,22 +355,46 @@ class DPCraneVectorEnv(VectorEnv):
     def _reset_instances(self, mask: np.ndarray, targets=None, initial=None) -> None:
         """Start new episodes for the instances in ``mask``, drawing from their generators."""
         idx = np.flatnonzero(mask)
-        for i in idx:
+        ranges = self.scenario.parameter_ranges
+        for i in idx:  # the scalar env's draw order, per instance generator
+            rng = self._rngs[i]
             self._targets[i] = self._template._default_target if targets is None else targets[i]
             if initial is None or initial[i] is None:
-                half = INITIAL_STATE_HALF_WIDTH
-                self._state[i] = self._rngs[i].uniform(-half, half)
+                self._state[i] = self.scenario.draw_initial_state(rng)
             else:
                 self._state[i] = initial[i]
+            plant_rng, self._wind_rngs[i], self._sensor_rngs[i] = episode_streams(rng)
+            if ranges is not None:
+                self._set_plant(i, ranges.sample(self._base_plants[i], plant_rng))
+            self._ref_start[i] = self._state[i, 0]
         self._substep[mask] = 0
         self._episode_steps[mask] = 0
         self._last_input[mask] = 0.0
         self._last_force[mask] = 0.0
         self._last_friction[mask] = 0.0
         self._last_unmatched[mask] = 0.0
-        self.unmatched_disturbance.reset(self._rngs, None if mask.all() else mask)
+        self._last_wind[mask] = 0.0
+        rows = None if mask.all() else mask
+        self.unmatched_disturbance.reset(self._rngs, rows)
         self._last_matched[mask] = self.matched_disturbance.force(np.zeros(idx.size))
+        if self.wind is not None:
+            self.wind.reset(self._wind_rngs, rows)
+        if self.sensor is not None:
+            self.sensor.reset(self._sensor_rngs, self._state, rows)
+        self._measured[mask] = self._state[mask]  # the sensor starts at the true state
         self._on_reset(mask)
+
+    def _set_plant(self, i: int, plant: CraneParams) -> None:
+        """Instance ``i``'s plant for this episode, written into the per-instance arrays
+        in place (the batched integrator holds references to them)."""
+        self._plants[i] = plant
+        for column, value in zip(self.coefs, self._coefs_of(plant)):
+            column[i] = value
+        if isinstance(self._actuator_params, SimpleNamespace):
+            self._actuator_params.voltage_gain[i] = plant.voltage_gain
+            self._actuator_params.back_emf_damping[i] = plant.back_emf_damping
+        for name, column in self._plant_info.items():
+            column[i] = float(getattr(plant, name))
 
     def _on_reset(self, mask: np.ndarray) -> None:
         """Hook for subclasses (e.g. a batched controller) when instances in ``mask`` reset."""
@@ -388,41 +463,57 @@ class DPCraneVectorEnv(VectorEnv):
         dt = self.dt
         matched = self.matched_disturbance.force
         sample = self.unmatched_disturbance.sample
+        wind, sensor, actuator = self.wind, self.sensor, self.actuator
+        max_change = actuator.max_change(dt)
         active = active.copy()
         diverged = np.zeros(self.num_envs, dtype=bool)
         state = tuple(self._state[:, i].copy() for i in range(6))
+        measured = self._measured.copy()
         u_rec, d_rec = self._last_input.copy(), self._last_unmatched.copy()
-        u = None if held is None else self.actuator.saturate(held)
+        w_rec = self._last_wind.copy()
+        command = None if held is None else actuator.saturate(held)
+        pf = None
         for _ in range(self.n_substeps):
             if not active.any():
                 break
             t = self._substep * dt
             if input_fn is not None:
                 self._integrating = active  # for controller loops that record per instance
-                u = self._checked_input(input_fn(physics.stack_components(state), t), t, active)
+                seen = physics.stack_components(state) if sensor is None else measured.copy()
+                command = self._checked_input(input_fn(seen, t), t, active)
+            # u_rec holds each instance's last applied input: the rate limit's reference.
+            u = actuator.rate_limited(command, u_rec, max_change)
             # Inactive instances re-sample their last time: no draw leaves their generator.
             everyone = active.all()
             t_sample = t if everyone else np.where(active, t, self._sample_t)
             unmatched = sample(t_sample)
+            if wind is not None:
+                pf = np.asarray(wind.sample(t_sample), dtype=np.float64)
             self._sample_t = t_sample
             d = np.ascontiguousarray(unmatched.T)
-            new = self._rk4(state, u, dt, t, matched, (d[0], d[1], d[2]))
+            new = self._rk4(state, u, dt, t, matched, (d[0], d[1], d[2]), pf)
             finite = (np.abs(np.stack(new)) < BLOW_UP).all(axis=0)  # False for NaN too
             if everyone:
                 u_rec, d_rec = u, unmatched
+                w_rec = w_rec if pf is None else pf
             else:
                 u_rec = np.where(active, u, u_rec)
                 d_rec = np.where(active[:, None], unmatched, d_rec)
+                w_rec = w_rec if pf is None else np.where(active, pf, w_rec)
             if everyone and finite.all():
                 state = new
                 self._substep += 1
-                continue
-            diverged |= active & ~finite
-            active &= finite
-            state = tuple(np.where(active, s_new, s) for s_new, s in zip(new, state))
-            self._substep += active
+            else:
+                diverged |= active & ~finite
+                active &= finite
+                state = tuple(np.where(active, s_new, s) for s_new, s in zip(new, state))
+                self._substep += active
+            if sensor is not None:  # instances that did not step keep their last reading
+                reading = sensor.measure(physics.stack_components(state))
+                measured = np.where(active[:, None], reading, measured)
         self._state = physics.stack_components(state)
-        self._record_inputs(u_rec, d_rec)
+        self._measured = self._state.copy() if sensor is None else measured
+        self._record_inputs(u_rec, d_rec, w_rec)
         return diverged
 
     def _checked_input(self, u, t, active) -> np.ndarray:
@@ -438,7 +529,7 @@ class DPCraneVectorEnv(VectorEnv):
             )
         return self.actuator.saturate(u)
 
-    def _record_inputs(self, u, unmatched) -> None:
+    def _record_inputs(self, u, unmatched, wind_force) -> None:
         """Input-side signals at the end of the period, for ``info`` (as the scalar env)."""
         v = self._state[:, 1]
         self._last_input = u
@@ -448,6 +539,7 @@ class DPCraneVectorEnv(VectorEnv):
         self._last_friction = physics.friction_force(np, self.coefs, v)
         self._last_matched = self.matched_disturbance.force(self.time)
         self._last_unmatched = unmatched
+        self._last_wind = wind_force
 
     def _finish_step(self, stepping: np.ndarray, diverged: np.ndarray):
         n = self.num_envs
@@ -488,7 +580,7 @@ class DPCraneVectorEnv(VectorEnv):
     # Observation, reward, info --------------------------------------------
     def _observations(self) -> np.ndarray:
         obs = build_observation(
-            self._state,
+            self._measured,
             self.reference_state(),
             self._last_force,
             self.nominal_params,
@@ -497,7 +589,7 @@ class DPCraneVectorEnv(VectorEnv):
         return np.clip(obs.astype(np.float32), -self._obs_high, self._obs_high)
 
     def _rewards(self) -> np.ndarray:
-        e_x = self._state[:, 0] - self._targets
+        e_x = self._state[:, 0] - self.reference_state()[:, 0]
         reward = self.reward_fn(
             e_x, self._state[:, 2], self._state[:, 4], self._last_force / self.force_scale
         )
@@ -531,9 +623,19 @@ class DPCraneVectorEnv(VectorEnv):
                 "_matched": m(),
                 "unmatched": masked(self._last_unmatched),
                 "_unmatched": m(),
+                "wind": masked(self._last_wind),
+                "_wind": m(),
             },
             "_disturbance": m(),
+            "reference": masked(self.reference_state()),
+            "_reference": m(),
+            "measured_state": masked(self._measured),
+            "_measured_state": m(),
+            "plant": {k: masked(v) for k, v in self._plant_info.items()},
+            "_plant": m(),
         }
+        for key in self._plant_info:
+            info["plant"][f"_{key}"] = m()
         if terminated.any():
             info["termination_reason"] = np.where(terminated, reasons, None)
             info["_termination_reason"] = terminated.copy()
@@ -589,6 +691,8 @@ class DPCraneVectorEnv(VectorEnv):
         """One value per instance: per-instance for ``PER_INSTANCE_ATTRS``, shared otherwise."""
         if name == "state":
             return tuple(row.copy() for row in self._state)
+        if name == "measured_state":
+            return tuple(row.copy() for row in self._measured)
         if name == "time":
             return tuple(float(t) for t in self.time)
         if name == "target":

@@ -47,9 +47,12 @@ def _resolve_controller(controller, crane: DPCraneEnv):
 class ControllerLoopEnv(gym.Env):
     """Base class. It composes a :class:`~crane_gym.envs.dp_crane.DPCraneEnv` and runs a
     paper controller at every physics substep via ``DPCraneEnv.step_with``, with the
-    exact float64 state. It is a ``gym.Env`` rather than a ``gym.Wrapper`` because it
-    replaces the crane's step by its own 1 kHz loop; ``.env`` is the crane env (any
-    wrappers around a given env are bypassed), and random numbers are the crane's.
+    float64 state the crane's sensor measures (exact without a sensor model). It
+    tracks the crane's reference ``X^d(t)``, with the reference's acceleration as
+    feed-forward (:func:`reference_rate`). It is a ``gym.Env`` rather than a
+    ``gym.Wrapper`` because it replaces the crane's step by its own 1 kHz loop;
+    ``.env`` is the crane env (any wrappers around a given env are bypassed), and
+    random numbers are the crane's.
 
     Subclasses define the action space and ``_force_fn(action)``, which returns the
     function turning the baseline force into the applied force during one step.
@@ -113,7 +116,8 @@ class ControllerLoopEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         crane = self.env
-        self.controller.reset(crane.state[None], crane.reference.state(crane.time)[None])
+        # The controller knows what the sensor reads (the true state without sensor models).
+        self.controller.reset(crane.measured_state[None], crane.reference.state(crane.time)[None])
         self._on_reset()
         self._last_baseline = self._last_applied = 0.0
         return self._augment(obs), self._with_controller_info(info)
@@ -142,7 +146,7 @@ class ControllerLoopEnv(gym.Env):
         crane = self.env
         ref = crane.reference.state(crane.time)[None]
         rate = reference_rate(crane.reference, ref, crane.time)
-        ev = self.controller.evaluate(crane.state[None], ref, rate)
+        ev = self.controller.evaluate(crane.measured_state[None], ref, rate)
         extra = internal_features(ev.xi, ev.w, ev.force, crane.force_scale)
         parts = [obs, extra[0].astype(np.float32), self._extra_observation()]
         out = np.concatenate(parts).astype(np.float32)

@@ -20,7 +20,9 @@ class ResidualAction(ControllerLoopEnv):
     The double-pendulum crane of :class:`~crane_gym.envs.dp_crane.DPCraneEnv` with
     one of the paper's controllers (NSSTC-ISM by default) in the loop. At every
     1 ms physics substep of an env step the controller computes its force from the
-    exact state, and the agent's residual, held over the step, is added to it:
+    measured state (exact unless the scenario has a sensor model) and the reference
+    ``X^d(t)`` (with its feed-forward), and the agent's residual, held over the
+    step, is added to it:
     ``F_c = F_baseline(X(t)) + residual_scale * max_force * a``. With ``a = 0`` the
     env reproduces the baseline controller alone, bit for bit.
 
@@ -73,7 +75,9 @@ class ResidualAction(ControllerLoopEnv):
 
     Registered as ``DPCraneResidual-v0`` (``crane_gym.wrappers.make_residual_env``):
     ``gym.make("DPCraneResidual-v0", baseline="mstc", residual_scale=0.1,
-    controller_kwargs={"theta": 4}, control_period=0.02)``.
+    controller_kwargs={"theta": 4}, control_period=0.02)``. Every ``DPCraneEnv``
+    keyword passes through, ``scenario=`` included (see ``DPCraneEnv``'s Scenarios
+    section): the controller keeps the nominal model under ``"mismatch"``.
 
     ## Version History
 

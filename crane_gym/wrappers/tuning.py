@@ -80,7 +80,9 @@ class GainTuning(ControllerLoopEnv):
 
     Registered as ``DPCraneTuning-v0`` (``crane_gym.wrappers.make_tuning_env``):
     ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "lambda2"),
-    ranges={"gamma": (5, 80)})``.
+    ranges={"gamma": (5, 80)})``. Every ``DPCraneEnv`` keyword passes through,
+    ``scenario=`` included; the controller computes on the measured state and
+    tracks ``X^d(t)``, as in ``ResidualAction``.
 
     ## Version History
 
