@@ -15,6 +15,7 @@ import numpy as np
 
 from .disturbances import DrydenGustWind
 from .params import CraneParams, validate_positive
+from .params import finite_real as _real
 
 __all__ = ["Scenario", "ParameterRanges", "SCENARIOS", "get_scenario", "PAPER_NONZERO_STATE"]
 
@@ -163,16 +164,6 @@ class Scenario:
         center = np.zeros(6)
         center[0] = self.initial_center
         return center + rng.uniform(-half, half)
-
-
-def _real(owner: str, name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-    return v
 
 
 def _six(owner: str, name: str, values, nonnegative: bool = False) -> tuple:
