@@ -51,6 +51,7 @@ def soak(env_kwargs: dict, total_steps: int, label: str, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
     obs, infos = venv.reset(seed=seed)
     assert np.isfinite(obs).all()
+    pending_reset = np.zeros(NUM_ENVS, dtype=bool)
     vector_steps = max(total_steps // NUM_ENVS, 1)
     warm_up = max(vector_steps // 10, 1)
     counts = {"episodes": 0, "terminated": 0, "refused": 0}
@@ -60,16 +61,23 @@ def soak(env_kwargs: dict, total_steps: int, label: str, seed: int = 0) -> dict:
             baseline = resident_bytes()
         if k % FULL_RESET_EVERY == FULL_RESET_EVERY - 1:
             obs, infos = venv.reset(seed=int(rng.integers(2**31)))
+            pending_reset[:] = False
             assert np.isfinite(obs).all()
         if k % BAD_ACTION_EVERY == BAD_ACTION_EVERY - 1:
+            if pending_reset.all():  # let the autoresets happen first
+                *_, terminated, truncated, _ = venv.step(np.zeros((NUM_ENVS, 1), np.float32))
+                pending_reset = terminated | truncated
             bad = rng.uniform(-1, 1, (NUM_ENVS, 1)).astype(np.float32)
-            bad[rng.integers(NUM_ENVS)] = np.nan
+            # Instances that finished last step autoreset now and ignore their action
+            # (NEXT_STEP semantics), so the NaN goes to one that will really step.
+            bad[rng.choice(np.flatnonzero(~pending_reset))] = np.nan
             with pytest.raises(ValueError):
                 venv.step(bad)
             counts["refused"] += 1
         # Out-of-bound actions too: they are clipped, as documented.
         actions = rng.uniform(-1.5, 1.5, (NUM_ENVS, 1)).astype(np.float32)
         obs, rewards, terminated, truncated, infos = venv.step(actions)
+        pending_reset = terminated | truncated
         assert_finite_step(obs, rewards, infos)
         counts["episodes"] += int(np.sum(terminated | truncated))
         counts["terminated"] += int(np.sum(terminated))
