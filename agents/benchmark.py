@@ -9,9 +9,10 @@ or any mix::
     python -m agents.benchmark --policies nsstc ismc zero agents/zoo/DPCraneResidual-v0 \\
         --scenarios paper-zero random-ic --episodes 10 --out runs/benchmark
 
-Every policy runs episode ``k`` of a scenario with seed ``seed_start + k``: the same
-start (drawn from the seed, see :mod:`agents.scenarios`) and the same disturbance
-stream (``env.np_random`` seeded by ``reset(seed=...)``). Each policy runs on the env
+Every policy runs episode ``k`` of a scenario with seed ``seed_start + k`` on an env
+made with ``scenario=name``: the same start, plant, gusts, sensor noise and
+disturbance stream, all drawn from ``env.np_random`` seeded by ``reset(seed=...)``
+(:mod:`agents.scenarios`). Each policy runs on the env
 configuration it needs (baselines on ``DPCrane-v0`` with ``control_period=0.001``,
 agents on the env they were trained on) but every record is taken at the 1 kHz
 physics substep grid (:mod:`agents.rollout`), so all metrics compare like with like.
@@ -87,7 +88,7 @@ PRESETS = {
             f"residual={ZOO_DIR / 'DPCraneResidual-v0'}",
             f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
         ],
-        "scenarios": ["paper-zero", "paper-nonzero", "random-ic"],
+        "scenarios": ["paper-zero", "paper-nonzero", "random-ic", "mismatch"],
         "episodes": 20,
         "out": "docs/figures",
         "report": "docs/RESULTS.md",
@@ -188,8 +189,8 @@ def _downsample(traj) -> dict:
     }
 
 
-def _make_env(spec: PolicySpec, duration: float | None):
-    kwargs = dict(spec.env_kwargs)
+def _make_env(spec: PolicySpec, scenario: Scenario, duration: float | None):
+    kwargs = {**spec.env_kwargs, "scenario": scenario.name}
     if duration is not None:
         kwargs["episode_duration"] = duration
     return gym.make(spec.env_id, **kwargs)
@@ -217,20 +218,18 @@ def run_benchmark(
     bar = tqdm(total=len(specs) * len(scenarios) * episodes, disable=not progress, unit="ep")
     with bar:
         for spec in specs:
-            env = _make_env(spec, duration)
-            policy = spec.build(env)
-            recorder = SubstepRecorder(env, spec.xi_source(env, policy))
             for sc in scenarios:
+                env = _make_env(spec, sc, duration)
+                policy = spec.build(env)
+                recorder = SubstepRecorder(env, spec.xi_source(env, policy))
                 bar.set_description(f"{spec.label} / {sc.name}")
                 for k, seed in enumerate(seeds):
-                    traj, ret, info = run_episode(
-                        env, policy, recorder, seed, sc.reset_options(seed)
-                    )
+                    traj, ret, info = run_episode(env, policy, recorder, seed, None)
                     result.rows.append(_row(spec, sc, k, seed, traj, ret, info))
                     if k == 0:
                         result.examples[(spec.label, sc.name)] = _downsample(traj)
                     bar.update()
-            env.close()
+                env.close()
     return result
 
 

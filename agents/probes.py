@@ -49,9 +49,9 @@ def _probe_actions(env) -> list[tuple[str, np.ndarray]]:
 
 def authority_probes(env_id: str, env_kwargs: dict, scenario, seed: int) -> list[dict]:
     """Metric changes of constant extreme actions relative to the zero action."""
-    env = gym.make(env_id, **env_kwargs)
+    env = gym.make(env_id, **{**env_kwargs, "scenario": scenario.name})
     recorder = SubstepRecorder(env)
-    options = scenario.reset_options(seed)
+    options = None
     zero = ConstantPolicy(np.zeros(env.action_space.shape))
     base = episode_metrics(run_episode(env, zero, recorder, seed, options)[0])
     rows = []

@@ -20,6 +20,7 @@ from crane_gym.metrics import METRICS_VERSION
 
 from .atomic import atomic_savefig, atomic_write_text
 from .benchmark import METRIC_COLUMNS, BenchmarkResult
+from .scenarios import start_text
 from .stats import CONFIDENCE
 
 __all__ = ["markdown_tables", "write_outputs"]
@@ -37,7 +38,17 @@ TABLE_METRICS = (
     ("residual_payload", "resid. θp", "rad"),
 )
 #: Headline metrics of the paired table and the verdicts.
-HEADLINE = ("mae_position", "mse_position", "mae_hook", "mae_payload", "mse_payload", "peak_force")
+HEADLINE = (
+    "mae_position",
+    "mse_position",
+    "mae_hook",
+    "mse_hook",
+    "mae_payload",
+    "mse_payload",
+    "peak_force",
+)
+#: The issue's target: these significantly lower, with no significantly larger peak force.
+TARGET = ("mae_position", "mae_payload")
 SIGNALS = (
     ("position", "x - x_d [m]"),
     ("hook", "θh [rad]"),
@@ -102,7 +113,7 @@ def metadata(result: BenchmarkResult, command: str) -> dict:
             }
             for s in result.specs
         ],
-        "scenarios": [{"name": s.name, "start": s.start_text()} for s in result.scenarios],
+        "scenarios": [{"name": s.name, "start": start_text(s)} for s in result.scenarios],
     }
 
 
@@ -176,7 +187,7 @@ def paired_table(result: BenchmarkResult, scenario: str) -> str:
 def markdown_tables(result: BenchmarkResult) -> str:
     parts = []
     for sc in result.scenarios:
-        parts.append(f"### {sc.name}: {sc.description}\n\n{sc.start_text()}\n")
+        parts.append(f"### {sc.name}: {sc.description}\n\n{start_text(sc)}\n")
         parts.append(f"Mean [{CONFIDENCE:.0%} CI] over {len(result.seeds)} episodes:\n")
         parts.append(policy_table(result, sc.name) + "\n")
         if result.reference:
@@ -189,29 +200,50 @@ def markdown_tables(result: BenchmarkResult) -> str:
     return "\n".join(parts)
 
 
+def _relative_change(result, policy, scenario, metric, paired) -> str:
+    """``-3.1 % [-3.5, -2.7]``: the paired difference as a share of the reference mean."""
+    base = float(np.mean(result.values(result.reference, scenario, metric)))
+    r = paired[(policy, scenario, metric)]
+    if not base or not math.isfinite(base):
+        return "n/a"
+    pct = [100.0 * r[k] / base for k in ("mean_difference", "ci_low", "ci_high")]
+    return f"{pct[0]:+.2g} % [{pct[1]:+.2g}, {pct[2]:+.2g}]"
+
+
 def agent_verdicts(result: BenchmarkResult) -> list[str]:
-    """One plain sentence per (non-baseline policy, scenario)."""
+    """One plain sentence per (trained agent, scenario), from the paired CIs."""
     if result.reference is None:
         return []
     paired = {(r["policy"], r["scenario"], r["metric"]): r for r in result.paired()}
+    ref = result.reference
     lines = []
     for spec in result.specs:
         if spec.kind != "model":
             continue
         for sc in result.scenarios:
             v = {m: paired[(spec.label, sc.name, m)]["verdict"] for m in HEADLINE}
-            better = [m for m in HEADLINE[:-1] if v[m] == "better"]
-            worse = [m for m in HEADLINE[:-1] if v[m] == "worse"]
+            tracking = [m for m in HEADLINE if m != "peak_force"]
+            better = [m for m in tracking if v[m] == "better"]
+            worse = [m for m in tracking if v[m] == "worse"]
             force_ok = v["peak_force"] != "worse"
-            beats = v["mae_position"] == "better" and v["mae_payload"] == "better" and force_ok
+            target = all(v[m] == "better" for m in TARGET) and force_ok
+            everything = len(better) == len(tracking) and force_ok
+            peak = {"worse": "significantly larger", "better": "significantly smaller"}.get(
+                v["peak_force"], "not significantly different"
+            )
+            sizes = "; ".join(
+                f"{m} {_relative_change(result, spec.label, sc.name, m, paired)}" for m in TARGET
+            )
             lines.append(
                 f"- **{spec.label}** on **{sc.name}**: "
-                + ("beats" if beats else "does not beat")
-                + f" {result.reference} on position and payload-sway MAE"
-                + ("" if force_ok else " (and its peak force is significantly larger)")
-                + f". Significantly better: {', '.join(better) or 'none'}; "
-                + f"significantly worse: {', '.join(worse) or 'none'}; "
-                + f"peak force: {v['peak_force']}."
+                + ("meets" if target else "does not meet")
+                + f" the target (position MAE and payload-sway MAE significantly below {ref}'s "
+                "without a significantly larger peak force); "
+                + ("beats" if everything else "does not beat")
+                + f" {ref} on all of position, hook-sway and payload-sway MAE and MSE. "
+                + f"Significantly better: {', '.join(better) or 'none'}; "
+                + f"significantly worse: {', '.join(worse) or 'none'}; peak force {peak}. "
+                + f"Size of the change against {ref}: {sizes}."
             )
     return lines
 
@@ -233,14 +265,14 @@ def response_figure(result: BenchmarkResult, scenario: str):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(SIGNALS), 1, figsize=(8, 10), sharex=True)
-    for spec in result.specs:
+    for i, spec in enumerate(result.specs):
         ex = result.examples.get((spec.label, scenario))
         if ex is None:
             continue
         for ax, (name, _) in zip(axes, SIGNALS):
             sig = _signal(ex, name)
-            if sig is not None:
-                ax.plot(ex["t"], sig, label=spec.label, lw=1.1)
+            if sig is not None:  # one colour per policy in every panel
+                ax.plot(ex["t"], sig, label=spec.label, lw=1.1, color=f"C{i}")
     for ax, (_, ylabel) in zip(axes, SIGNALS):
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
@@ -351,8 +383,10 @@ def report_markdown(result, command, figures, report_path: Path, notes: str = ""
         "- Every record is taken on the same 1 kHz grid: each physics substep's starting "
         "state and the cart force applied over it (`agents.rollout.SubstepRecorder`). MAE and "
         "MSE (paper eqs. 48-49) and all other metrics are computed on that grid.",
-        "- Common random numbers: episode k of a scenario uses the same seed for every "
-        "policy, hence the same start and the same unmatched-disturbance draws. The seeds "
+        "- Scenarios are those of `crane_gym.scenarios`: every policy's env is made with "
+        "`scenario=<name>`. Common random numbers: episode k of a scenario uses the same seed "
+        "for every policy, hence the same start and the same disturbance draws (and plant, "
+        "gusts and sensor noise where the scenario has them). The seeds "
         f"({result.seeds[0]} onward) are disjoint from the training and training-eval seeds.",
         f"- Means carry Student-t {CONFIDENCE:.0%} CIs; differences against "
         f"{result.reference} are paired per seed with `scipy.stats.bootstrap` (BCa) "

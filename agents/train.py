@@ -279,7 +279,7 @@ def train(args, parser) -> Path:
         "total_timesteps": int(model.num_timesteps),
         "train_seconds": round(seconds, 1),
         "vec_env": _backend_used(cfg, args.vec_env),
-        "command": " ".join(["python -m agents.train", *sys.argv[1:]]),
+        "command": " ".join(["python -m agents.train", *args.argv]),
         "hyperparams_source": cfg.source,
         "hyperparams": cfg.to_yaml_dict(),
         "eval_seeds": list(eval_cb.seeds) if eval_cb else [],
@@ -294,16 +294,24 @@ def train(args, parser) -> Path:
     return out
 
 
+def _copy_atomic(src: Path, dest: Path) -> None:
+    tmp = dest.with_name(f".{dest.name}.tmp-{os.getpid()}")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dest)
+
+
 def _copy_to_zoo(out: Path, dest: Path, info: dict, eval_cb) -> None:
     """Ship the best eval model if there is one (else the final one) with its stats."""
     best = out / "best" / "best_model.zip"
     use_best = eval_cb is not None and best.is_file()
     src = best if use_best else out / "model.zip"
     dest.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(src, dest / "model.zip")
+    _copy_atomic(src, dest / "model.zip")
     stats = find_vecnormalize(src)
     if stats is not None:
-        shutil.copyfile(stats, dest / "vecnormalize.pkl")
+        _copy_atomic(stats, dest / "vecnormalize.pkl")
+    elif (dest / "vecnormalize.pkl").exists():
+        (dest / "vecnormalize.pkl").unlink()  # stale statistics of an earlier model
     selection = "best mean eval return" if use_best else "final"
     _write_yaml(dest / "config.yml", {**json.loads(json.dumps(info)), "model_selection": selection})
     print(f"copied {selection} model to {dest}")
@@ -311,7 +319,9 @@ def _copy_to_zoo(out: Path, dest: Path, info: dict, eval_cb) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.argv = argv
     try:
         check_env_id(args.env, args.gym_packages)
     except ValueError as exc:

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
-from .scenarios import get_scenario
+from .scenarios import get_scenario, start_only
 
 __all__ = ["ForceBudget", "ForceBudgetVector", "RandomizedStart", "RandomizedStartVector"]
 
@@ -21,6 +21,12 @@ class _StartMixture:
         if len(scenarios) == 0:
             raise ValueError(f"{owner}.scenarios must name at least one scenario")
         self.scenarios = [get_scenario(name) for name in scenarios]
+        others = [sc.name for sc in self.scenarios if not start_only(sc)]
+        if others:
+            raise ValueError(
+                f"{owner}.scenarios {others} change more than the start; "
+                "pass scenario=... to the env instead"
+            )
         w = np.ones(len(self.scenarios)) if weights is None else np.asarray(weights, float)
         if w.shape != (len(self.scenarios),) or np.any(w < 0) or not w.sum() > 0:
             raise ValueError(
@@ -35,7 +41,8 @@ class _StartMixture:
 
     def draw(self) -> dict:
         scenario = self.scenarios[self.rng.choice(len(self.scenarios), p=self.weights)]
-        return scenario.reset_options(int(self.rng.integers(2**31)))
+        state = scenario.draw_initial_state(self.rng)
+        return {"initial_state": state.tolist(), "target": float(scenario.target)}
 
 
 class RandomizedStart(gym.Wrapper):
@@ -118,38 +125,126 @@ def _check_budget(owner: str, budget, weight, scale) -> tuple[float, float, floa
     return float(budget), float(weight), float(scale)
 
 
+def _check_relative(owner: str, relative):
+    if relative is None:
+        return None
+    if not (np.isfinite(relative) and relative > 0.0):
+        raise ValueError(f"{owner}.relative must be finite and > 0 or None, got {relative!r}")
+    return float(relative)
+
+
+def _baseline_column(obs_size: int) -> int | None:
+    """Index of the controller's baseline-force column in a controller-loop observation."""
+    from crane_gym.envs.dp_crane import OBSERVATION_NAMES
+    from crane_gym.wrappers.core import INTERNAL_NAMES
+
+    col = len(OBSERVATION_NAMES) + INTERNAL_NAMES.index("baseline_force_fraction")
+    return col if obs_size > col else None
+
+
+def _step_peak(first_baseline, residual, last_force):
+    """Largest |force| of a step: its first substep (the controller's force at the
+    step's start plus the new residual, before the controller reacts to it) or its last."""
+    first = np.asarray(first_baseline, dtype=np.float64) + np.asarray(residual, dtype=np.float64)
+    return np.maximum(np.abs(first), np.abs(np.asarray(last_force, dtype=np.float64)))
+
+
 class ForceBudget(gym.Wrapper):
     """Reward shaping against force peaks: subtract
-    ``weight * ((|F| - budget)+ / scale)^2`` with ``F = info["force"]``, the applied
-    cart force at the end of the step [N]. ``info["force_budget_penalty"]`` has the term.
+    ``weight * ((F_peak - budget)+ / scale)^2``.
 
-    A residual agent otherwise learns to add its largest push at the start, on top of
-    the controller's own initial peak; the task asks for no larger peak force.
+    ``F_peak`` is the larger of the step's first and last applied force. The first is
+    the controller's force at the step's start (the observation's baseline-force
+    column, times ``scale``) plus the new residual; that is where a residual step
+    shows before the controller rejects it. The last is ``info["force"]``.
+    ``scale`` is the force limit [N] (the observation's force scale).
+    With ``relative`` set, each episode's budget is
+    ``max(budget, relative * |F_start|)`` with ``F_start`` the controller's force at
+    the episode's start, which is where NSSTC's own peak usually is: the agent may then
+    use what the controller itself would, and no more.
+    ``info["force_budget_penalty"]`` has the term.
+
+    Without it, a residual agent learns to push hard at the start and at the step
+    boundaries, on top of the controller's force; the task asks for no larger peak.
     """
 
-    def __init__(self, env: gym.Env, budget: float = 90.0, weight: float = 50.0, scale=250.0):
+    def __init__(
+        self,
+        env: gym.Env,
+        budget: float = 90.0,
+        weight: float = 50.0,
+        scale: float = 250.0,
+        relative: float | None = None,
+    ):
         super().__init__(env)
         self.budget, self.weight, self.scale = _check_budget("ForceBudget", budget, weight, scale)
+        self.relative = _check_relative("ForceBudget", relative)
+        self._column = _baseline_column(env.observation_space.shape[0])
+        self._next_baseline = 0.0
+        self.episode_budget = self.budget
+
+    def _remember(self, obs) -> None:
+        if self._column is not None:
+            self._next_baseline = float(obs[self._column]) * self.scale
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._remember(obs)
+        self.episode_budget = self.budget
+        if self.relative is not None:
+            self.episode_budget = max(self.budget, self.relative * abs(self._next_baseline))
+        return obs, info
 
     def step(self, action):
+        first_baseline = self._next_baseline
         obs, reward, terminated, truncated, info = self.env.step(action)
-        penalty = float(_budget_penalty(info["force"], self.budget, self.weight, self.scale))
+        residual = info.get("controller", {}).get("residual_force", 0.0)
+        if self._column is None:  # no controller in the loop: the force is held
+            first_baseline, residual = info["force"], 0.0
+        peak = _step_peak(first_baseline, residual, info["force"])
+        penalty = float(_budget_penalty(peak, self.episode_budget, self.weight, self.scale))
         info["force_budget_penalty"] = penalty
+        self._remember(obs)
         return obs, reward - penalty, terminated, truncated, info
 
 
 class ForceBudgetVector(gym.vector.VectorWrapper):
-    """:class:`ForceBudget` for a native crane vector env (``infos["force"]`` is ``(N,)``)."""
+    """:class:`ForceBudget` for a native crane vector env (same penalty, row by row)."""
 
-    def __init__(self, env, budget: float = 90.0, weight: float = 50.0, scale=250.0):
+    def __init__(self, env, budget=90.0, weight=50.0, scale=250.0, relative=None):
         super().__init__(env)
         self.budget, self.weight, self.scale = _check_budget(
             "ForceBudgetVector", budget, weight, scale
         )
+        self.relative = _check_relative("ForceBudgetVector", relative)
+        self._column = _baseline_column(env.single_observation_space.shape[0])
+        self._next_baseline = np.zeros(env.num_envs)
+        self.episode_budget = np.full(env.num_envs, self.budget)
+
+    def _remember(self, obs) -> None:
+        if self._column is not None:
+            self._next_baseline = np.asarray(obs, dtype=np.float64)[:, self._column] * self.scale
+
+    def reset(self, **kwargs):
+        obs, infos = self.env.reset(**kwargs)
+        self._remember(obs)
+        options = kwargs.get("options") or {}
+        mask = np.asarray(options.get("reset_mask", np.ones(self.num_envs, dtype=bool)))
+        fresh = np.full(self.num_envs, self.budget)
+        if self.relative is not None:
+            fresh = np.maximum(self.budget, self.relative * np.abs(self._next_baseline))
+        self.episode_budget = np.where(mask, fresh, self.episode_budget)
+        return obs, infos
 
     def step(self, actions):
+        first_baseline = self._next_baseline
         obs, rewards, terminated, truncated, infos = self.env.step(actions)
-        penalty = _budget_penalty(infos["force"], self.budget, self.weight, self.scale)
+        residual = infos.get("controller", {}).get("residual_force", 0.0)
+        if self._column is None:
+            first_baseline, residual = infos["force"], 0.0
+        peak = _step_peak(first_baseline, residual, infos["force"])
+        penalty = _budget_penalty(peak, self.episode_budget, self.weight, self.scale)
+        self._remember(obs)
         return obs, np.asarray(rewards, dtype=np.float64) - penalty, terminated, truncated, infos
 
 

@@ -137,6 +137,7 @@ def test_smoke_train_save_load_predict(tmp_path, algo, env_id):
     out = _train(tmp_path, algo, env_id)
     cfg = yaml.safe_load((out / "config.yml").read_text())
     assert cfg["algo"] == algo and cfg["env_id"] == env_id
+    assert cfg["command"].startswith(f"python -m agents.train --algo {algo} --env {env_id}")
     assert cfg["total_timesteps"] >= 96
     assert set(cfg["eval_metrics"]) >= {"mae_position", "mae_payload", "mae_force"}
     assert (out / "vecnormalize.pkl").is_file(), "shipped configs normalize observations"
@@ -236,7 +237,6 @@ def test_train_cli_errors_are_clear(capsys, argv, message):
 
 
 # rl-zoo3 --------------------------------------------------------------------
-@pytest.mark.slow
 def test_rl_zoo3_trains_with_the_shipped_hyperparams(tmp_path):
     pytest.importorskip("rl_zoo3")
     repo = Path(__file__).resolve().parents[1]
@@ -318,3 +318,22 @@ def test_force_budget_penalises_only_force_beyond_the_budget():
     assert penalty[0] > 0.0 and penalty[1] == 0.0
     with pytest.raises(ValueError, match="budget"):
         ForceBudget(gym.make("DPCrane-v0"), budget=-1.0)
+
+
+def test_relative_force_budget_follows_the_controllers_starting_force():
+    from agents.wrappers import ForceBudget, ForceBudgetVector
+
+    env = ForceBudget(gym.make("DPCraneResidual-v0"), budget=1.0, relative=0.5)
+    obs, _ = env.reset(seed=0, options={"initial_state": [0.0] * 6, "target": 1.0})
+    assert env.episode_budget == pytest.approx(0.5 * abs(obs[10]) * 250.0)
+    assert env.episode_budget > 1.0
+    _, _, *_, info = env.step(np.array([1.0], dtype=np.float32))
+    assert info["force_budget_penalty"] > 0.0, "a full push at the start exceeds the budget"
+    venv = ForceBudgetVector(
+        gym.make_vec("DPCraneResidual-v0", num_envs=2, vectorization_mode="vector_entry_point"),
+        budget=1.0, relative=0.5,
+    )  # fmt: skip
+    obs, _ = venv.reset(seed=0, options={"initial_state": [0.0] * 6, "target": 1.0})
+    np.testing.assert_allclose(venv.episode_budget, 0.5 * np.abs(obs[:, 10]) * 250.0)
+    with pytest.raises(ValueError, match="relative"):
+        ForceBudget(gym.make("DPCrane-v0"), relative=-1.0)

@@ -58,11 +58,13 @@ def test_common_random_numbers_and_one_time_grid():
         load_policy_spec("nsstc"),
         PolicySpec("zero-10ms", "zero", "DPCrane-v0", {}),
     ):
-        env = gym.make(spec.env_id, episode_duration=SHORT, **spec.env_kwargs)
+        env = gym.make(
+            spec.env_id, episode_duration=SHORT, scenario=scenario.name, **spec.env_kwargs
+        )
         policy = spec.build(env)
         recorder = SubstepRecorder(env, spec.xi_source(env, policy))
         for seed in (7, 8):
-            traj, _, _ = run_episode(env, policy, recorder, seed, scenario.reset_options(seed))
+            traj, _, _ = run_episode(env, policy, recorder, seed, None)
             records[(spec.label, seed)] = traj
     for seed in (7, 8):
         a, b = records[("nsstc", seed)], records[("zero-10ms", seed)]
@@ -140,21 +142,18 @@ def test_report_and_figures_are_written(tmp_path):
         assert f"figs/results_paper-zero_{kind}.png" in text
 
 
-def test_scenarios_are_seed_determined():
+def test_random_ic_starts_are_seed_determined_and_inside_the_box():
+    from agents.scenarios import start_text
+
     sc = SCENARIOS["random-ic"]
-    assert sc.reset_options(3) == sc.reset_options(3)
-    assert sc.reset_options(3) != sc.reset_options(4)
-    low, high = np.array(sc.low), np.array(sc.high)
-    start = np.array(sc.reset_options(3)["initial_state"])
-    assert np.all(low <= start) and np.all(start <= high)
-    assert SCENARIOS["paper-nonzero"].reset_options(0)["initial_state"] == [
-        1.5,
-        0.4,
-        0.1,
-        0,
-        0.1,
-        0.1,
-    ]
+    env = gym.make("DPCraneResidual-v0", scenario="random-ic")
+    first = env.reset(seed=3)[1]["state"]
+    np.testing.assert_array_equal(first, env.reset(seed=3)[1]["state"])
+    assert not np.array_equal(first, env.reset(seed=4)[1]["state"])
+    center = np.zeros(6)
+    center[0] = sc.initial_center
+    assert np.all(np.abs(first - center) <= np.array(sc.initial_spread))
+    assert start_text(SCENARIOS["paper-nonzero"]).startswith("X0 = [1.5, 0.4, 0.1, 0.0, 0.1, 0.1]")
 
 
 @pytest.mark.parametrize(
@@ -197,3 +196,28 @@ def test_recording_does_not_change_the_rollout(env_id):
     np.testing.assert_array_equal(plain[2], recorded[2])
     assert plain[1] == recorded[1]
     assert len(recorded[3].t) == 100
+
+
+def _fake_result(agent_peak_shift):
+    from agents.benchmark import METRIC_COLUMNS, BenchmarkResult
+
+    specs = [load_policy_spec("nsstc"), PolicySpec("agent", "model", "DPCraneResidual-v0")]
+    result = BenchmarkResult(specs, [get_scenario("paper-zero")], [0, 1, 2, 3], reference="nsstc")
+    rng = np.random.default_rng(1)
+    for k in range(4):
+        base = {m: 1.0 + 0.1 * rng.random() for m in METRIC_COLUMNS}
+        for label, shift in (("nsstc", 0.0), ("agent", -0.05)):
+            row = {m: v + shift for m, v in base.items()}
+            if label == "agent":
+                row["peak_force"] = base["peak_force"] + agent_peak_shift
+            result.rows.append({"policy": label, "scenario": "paper-zero", "episode": k, **row})
+    return result
+
+
+def test_verdicts_follow_the_paired_cis():
+    from agents.report import agent_verdicts
+
+    (line,) = agent_verdicts(_fake_result(agent_peak_shift=-0.05))
+    assert "meets the target" in line and "beats nsstc on all" in line
+    (line,) = agent_verdicts(_fake_result(agent_peak_shift=+0.05))
+    assert "does not meet the target" in line and "peak force significantly larger" in line

@@ -18,6 +18,8 @@ from crane_gym.disturbances import PaperMatchedDisturbance
 from crane_gym.envs.dp_crane import DPCraneEnv
 from crane_gym.scenarios import SCENARIOS
 
+#: Fastest linearised pendulum frequency [rad/s] (eigenvalues of A are +-i w).
+FASTEST_MODE = float(np.max(np.abs(np.linalg.eigvals(physics.linearize(TABLE2)[0]))))
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DT = 1e-3
 NO_UNMATCHED = (0.0, 0.0, 0.0)
@@ -70,7 +72,9 @@ def test_random_valid_states_and_inputs_never_produce_nan(
 def test_energy_never_increases_with_friction_on_and_no_inputs(state):
     c = physics.coefficients(TABLE2, friction=True)
     E0 = E = physics.energy(math, c, state)
-    tolerance = 1e-12 * E0 + 1e-15  # measured increases: exactly 0 in 60k random steps
+    # RK4 is not energy-monotone: each step may add up to ~(w_max dt)^5 E of
+    # truncation error, w_max the fastest pendulum mode. Friction must not add more.
+    tolerance = (FASTEST_MODE * DT) ** 5 * E0 + 1e-15
     for k in range(300):
         state = physics.rk4_step(math, c, state, 0.0, DT, k * DT, None, NO_UNMATCHED)
         E_next = physics.energy(math, c, state)

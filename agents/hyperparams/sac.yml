@@ -29,13 +29,16 @@ DPCraneNominal-v0:
 
 # The shipped agents (agents/zoo/): 32 native vector envs, a 50 ms agent step (the
 # controller still runs every 1 ms inside it), one gradient step per 4 transitions.
-# ForceBudget penalises applied force beyond a budget so the residual does not add
-# its push on top of the controller's initial force peak.
+# ForceBudget penalises applied force beyond a per-episode budget (a fraction of the
+# controller's force at the start, where its own peak is) so the residual does not
+# add its push on top of the controller's force peak.
 DPCraneResidual-v0: &sac_in_the_loop
   <<: *sac_default
   env_wrapper:
     - agents.wrappers.RandomizedStart
-    - agents.wrappers.ForceBudget
+    - agents.wrappers.ForceBudget:
+        budget: 20.0
+        relative: 0.95
   env_kwargs:
     control_period: 0.05
     residual_scale: 0.4
