@@ -32,6 +32,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
+from crane_gym.metrics import TRACKING_METRICS
+
 from . import ZOO_DIR
 from .envs import check_env_id
 from .policies import PolicySpec, load_policy_spec
@@ -43,12 +45,7 @@ __all__ = ["PRESETS", "BenchmarkResult", "build_parser", "main", "run_benchmark"
 
 #: Per-episode metric columns, in output order (from ``crane_gym.metrics``).
 METRIC_COLUMNS = (
-    "mae_position",
-    "mse_position",
-    "mae_hook",
-    "mse_hook",
-    "mae_payload",
-    "mse_payload",
+    *TRACKING_METRICS,
     "mae_force",
     "mse_force",
     "mae_xi",
@@ -65,12 +62,7 @@ METRIC_COLUMNS = (
 )
 #: Metrics compared pairwise against the reference policy (lower is better for all).
 PAIRED_METRICS = (
-    "mae_position",
-    "mse_position",
-    "mae_hook",
-    "mse_hook",
-    "mae_payload",
-    "mse_payload",
+    *TRACKING_METRICS,
     "peak_force",
     "mae_force",
     "force_total_variation",

@@ -11,18 +11,13 @@ import numpy as np
 from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
-from crane_gym.metrics import Trajectory, episode_metrics
+from crane_gym.metrics import TRACKING_METRICS, Trajectory, episode_metrics
 
 __all__ = ["LOGGED_METRICS", "CraneEvalCallback", "evaluate_on_seeds"]
 
 #: Metrics logged to TensorBoard under ``eval/`` (means over the eval episodes).
 LOGGED_METRICS = (
-    "mae_position",
-    "mse_position",
-    "mae_hook",
-    "mse_hook",
-    "mae_payload",
-    "mse_payload",
+    *TRACKING_METRICS,
     "mae_force",
     "mse_force",
     "peak_force",

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 import crane_gym
-from crane_gym.metrics import METRICS_VERSION
+from crane_gym.metrics import METRICS_VERSION, TRACKING_METRICS
 
 from .atomic import atomic_savefig, atomic_write_text
 from .benchmark import METRIC_COLUMNS, BenchmarkResult
@@ -39,12 +39,7 @@ TABLE_METRICS = (
 )
 #: Headline metrics of the paired table and the verdicts.
 HEADLINE = (
-    "mae_position",
-    "mse_position",
-    "mae_hook",
-    "mse_hook",
-    "mae_payload",
-    "mse_payload",
+    *TRACKING_METRICS,
     "peak_force",
 )
 #: The issue's target: these significantly lower, with no significantly larger peak force.

@@ -24,6 +24,7 @@ import numpy as np
 
 __all__ = [
     "METRICS_VERSION",
+    "TRACKING_METRICS",
     "Trajectory",
     "episode_metrics",
     "mae",
@@ -34,6 +35,15 @@ __all__ = [
 ]
 
 METRICS_VERSION = "1"
+#: The tracking criteria of eqs. (48)-(49): MAE and MSE of position error and both sways.
+TRACKING_METRICS = (
+    "mae_position",
+    "mse_position",
+    "mae_hook",
+    "mse_hook",
+    "mae_payload",
+    "mse_payload",
+)
 SETTLING_FRACTION = 0.02
 MIN_SETTLING_DISTANCE = 0.05  # [m]
 SUCCESS_RESIDUAL_SWAY = 0.02  # [rad]
