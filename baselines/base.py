@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from crane_gym import physics
+from crane_gym import physics, straight_line
 from crane_gym.params import TABLE2, CraneParams, validate_positive
 
 from .params import SurfaceParams
@@ -116,6 +116,7 @@ class SlidingModeController:
 
     def _allocate(self, n: int) -> None:
         self.num_envs = n
+        self._model = straight_line.BatchedControlAffine(self.coefs, n)
         self.e0 = np.zeros((n, 6))
         self.integral = np.zeros(n)
         self.w_state = np.zeros(n)
@@ -187,7 +188,7 @@ class SlidingModeController:
         state, reference = self._check_arrays(state, reference)
         e = state - reference
         x, v, th, wh, tp, wp = physics.state_components(state)
-        g1, g2, g3, b1, b2, b3 = physics.control_affine(np, self.coefs, th, wh, tp, wp)
+        g1, g2, g3, b1, b2, b3 = self._model(th, wh, tp, wp)  # physics.control_affine, bit for bit
         Gm = self.Gamma
         gamma_b = Gm[1] * b1 + Gm[3] * b2 + Gm[5] * b3
         floor = self.surface.min_gamma_b

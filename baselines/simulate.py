@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from gymnasium.utils import seeding
 
 from crane_gym import physics
 from crane_gym.actuator import DEFAULT_MAX_FORCE
@@ -27,6 +26,7 @@ from crane_gym.disturbances import (
     PaperMatchedDisturbance,
     UniformUnmatchedDisturbance,
 )
+from crane_gym.envs.dp_crane import first_episode_stream
 from crane_gym.metrics import Trajectory
 from crane_gym.params import TABLE2, CraneParams
 
@@ -104,7 +104,7 @@ def simulate(
     matched = PaperMatchedDisturbance() if perturbed else NoMatchedDisturbance()
     use_unmatched = perturbed if unmatched is None else unmatched
     noise = UniformUnmatchedDisturbance() if use_unmatched else NoUnmatchedDisturbance()
-    noise.reset([seeding.np_random(int(s))[0] for s in seeds])
+    noise.reset([first_episode_stream(int(s), "unmatched") for s in seeds])
     monitor = ConstraintMonitor(rail_limits)
     reference = np.zeros((n, 6))
     reference[:, 0] = target

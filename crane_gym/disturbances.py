@@ -79,8 +79,15 @@ class _GridProcess:
     def _initial(self, rng) -> np.ndarray:
         return np.zeros(self._width)
 
-    def _advance(self, rng, value: np.ndarray, cells: int) -> np.ndarray:
+    def _advance(self, i: int, value: np.ndarray, cells: int) -> np.ndarray:
+        """Instance ``i``'s value ``cells`` grid cells after ``value`` (its generator
+        is ``self._rngs[i]``)."""
         raise NotImplementedError
+
+    def _advance_rows(self, rows: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """The values of instances ``rows`` advanced by ``steps`` cells (one per row)."""
+        value, advance = self._value, self._advance
+        return np.array([advance(i, value[i], k) for i, k in zip(rows.tolist(), steps.tolist())])
 
     def _finish(self, rows: np.ndarray) -> np.ndarray:
         """Vectorised post-processing of freshly advanced rows (identity by default)."""
@@ -93,12 +100,9 @@ class _GridProcess:
         if cell.shape != self._cell.shape:  # one time for the whole batch
             cell = np.broadcast_to(cell, self._cell.shape)
         stale = np.flatnonzero(cell != self._cell)
-        if stale.size:  # bookkeeping as arrays; only the draws loop (one generator each)
-            steps = np.maximum(cell[stale] - self._cell[stale], 1).tolist()
-            rngs, value, advance = self._rngs, self._value, self._advance
-            for i, k in zip(stale.tolist(), steps):
-                value[i] = advance(rngs[i], value[i], k)
-            value[stale] = self._finish(value[stale])
+        if stale.size:
+            steps = np.maximum(cell[stale] - self._cell[stale], 1)
+            self._value[stale] = self._finish(self._advance_rows(stale, steps))
             self._cell[stale] = cell[stale]
         return self._value.copy()  # callers may keep it; our buffer changes
 
@@ -108,7 +112,7 @@ class _GridProcess:
         cell = math.floor(t / self.period + 1e-9)
         last = int(self._cell[0])
         if cell != last:
-            self._value[0] = self._advance(self._rngs[0], self._value[0], max(cell - last, 1))
+            self._value[0] = self._advance(0, self._value[0], max(cell - last, 1))
             self._value[:1] = self._finish(self._value[:1])
             self._cell[0] = cell
         return self._value.copy()
@@ -121,18 +125,61 @@ class UniformUnmatchedDisturbance(_GridProcess):
     The value at time ``t`` belongs to grid cell ``floor(t / period)``. Cells are
     drawn in order as time advances, so the random stream (and hence the whole
     episode) depends only on the seed and the grid, never on the integrator step.
+    The generators passed to :meth:`reset` must be this disturbance's own (the env
+    spawns one per episode): it reads them ahead, ``block`` cells per call, since
+    one generator call per instance and cell is what a batch of cranes pays for.
     """
 
-    def __init__(self, amplitude: float = 0.1, period: float = 0.01):
+    def __init__(self, amplitude: float = 0.1, period: float = 0.01, block: int = 64):
         validate_positive("UniformUnmatchedDisturbance", "amplitude", amplitude, allow_zero=True)
         validate_positive("UniformUnmatchedDisturbance", "period", period)
+        if int(block) != block or block < 1:
+            raise ValueError(
+                f"UniformUnmatchedDisturbance.block must be an integer >= 1, got {block!r}"
+            )
         super().__init__(period, 3)
         self.amplitude = float(amplitude)
+        self.block = int(block)
+        self._ahead = np.zeros((0, self.block, 3))  # raw draws read ahead, per instance
+        self._used = np.zeros(0, dtype=np.int64)  # how many of them are consumed
 
-    def _advance(self, rng, value, cells):
+    def reset(self, rngs, indices=None) -> None:
+        n = len(rngs)
+        if indices is None or len(self._used) != n:
+            self._ahead = np.zeros((n, self.block, 3))
+            self._used = np.full(n, self.block, dtype=np.int64)
+        else:
+            self._used[indices] = self.block
+        super().reset(rngs, indices)
+
+    def _advance(self, i, value, cells):
+        end = int(self._used[i]) + cells
+        if end > self.block:
+            return self._refill(i, cells)
+        self._used[i] = end
+        return self._ahead[i, end - 1]
+
+    def _advance_rows(self, rows, steps):
         # Raw doubles here, scaled for all instances at once in _finish: bit for bit
         # rng.uniform(-a, a), which computes low + (high - low) * random() itself.
-        return rng.random((cells, 3))[-1]
+        end = self._used[rows] + steps
+        fits = end <= self.block
+        out = np.empty((len(rows), 3))
+        out[fits] = self._ahead[rows[fits], end[fits] - 1]
+        self._used[rows[fits]] = end[fits]
+        for j in np.flatnonzero(~fits).tolist():
+            out[j] = self._refill(int(rows[j]), int(steps[j]))
+        return out
+
+    def _refill(self, i: int, cells: int) -> np.ndarray:
+        """Consume ``cells`` rows of instance ``i``, reading ``block`` rows further ahead;
+        the stream stays the one that a draw of ``(cells, 3)`` per call gives."""
+        rest = self._ahead[i, self._used[i] :]
+        fresh = self._rngs[i].random((cells - len(rest) + self.block, 3))
+        rows = np.concatenate([rest, fresh])
+        self._ahead[i] = rows[cells:]
+        self._used[i] = 0
+        return rows[cells - 1]
 
     def _finish(self, rows):
         a = self.amplitude
@@ -216,9 +263,9 @@ class DrydenGustWind(_GridProcess):
     def _initial(self, rng) -> np.ndarray:
         return np.array([rng.normal(0.0, self.sigma)])  # start in the stationary law
 
-    def _advance(self, rng, value, cells):
+    def _advance(self, i, value, cells):
         # One draw per cell, so the stream does not depend on how often we are asked.
-        for n in rng.normal(size=cells):
+        for n in self._rngs[i].normal(size=cells):
             value = self.phi * value + self.innovation * n
         return value
 

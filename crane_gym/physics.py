@@ -39,6 +39,7 @@ __all__ = [
     "friction_force",
     "linearize",
     "mass_matrix_entries",
+    "trig",
     "mechanical_power",
     "rk4_step",
     "stack_components",
@@ -121,21 +122,40 @@ def friction_force(xp, c: Coefficients, v):
     )
 
 
-def mass_matrix_entries(xp, c: Coefficients, th, tp):
+class Trig(NamedTuple):
+    """Sines and cosines of the rope angles and of their difference."""
+
+    sh: float
+    ch: float
+    sp: float
+    cp: float
+    s_hp: float  # sin(th - tp)
+    c_hp: float  # cos(th - tp)
+
+
+def trig(xp, th, tp) -> Trig:
+    """Four transcendental calls, not six: the difference angle by its addition
+    formulas (they cost most of a batched step, and agree to a few ulp)."""
+    sh, ch, sp, cp = xp.sin(th), xp.cos(th), xp.sin(tp), xp.cos(tp)
+    return Trig(sh, ch, sp, cp, sh * cp - ch * sp, ch * cp + sh * sp)
+
+
+def mass_matrix_entries(xp, c: Coefficients, th, tp, tr: Trig | None = None):
     """Upper triangle ``(a, b, cc, d, e, f)`` of the symmetric mass matrix ``M(q)``."""
+    tr = trig(xp, th, tp) if tr is None else tr
     return (
         c.M_chp + 0.0 * th,
-        c.M_hp_L1 * xp.cos(th),
-        c.mp_L2 * xp.cos(tp),
+        c.M_hp_L1 * tr.ch,
+        c.mp_L2 * tr.cp,
         c.M_hp_L1sq + 0.0 * th,
-        c.mp_L1_L2 * xp.cos(th - tp),
+        c.mp_L1_L2 * tr.c_hp,
         c.mp_L2sq + 0.0 * th,
     )
 
 
-def _bias(xp, c: Coefficients, th, wh, tp, wp):
+def _bias(c: Coefficients, tr: Trig, wh, wp):
     """Coriolis/centrifugal plus gravity terms ``c(q, q') + G(q)``."""
-    sh, sp, shp = xp.sin(th), xp.sin(tp), xp.sin(th - tp)
+    sh, sp, shp = tr.sh, tr.sp, tr.s_hp
     return (
         -c.M_hp_L1 * sh * wh * wh - c.mp_L2 * sp * wp * wp,
         c.mp_L1_L2 * shp * wp * wp + c.M_hp_g_L1 * sh,
@@ -164,8 +184,9 @@ def control_affine(xp, c: Coefficients, th, wh, tp, wp):
 
     Returns ``(g1, g2, g3, b1, b2, b3)``; each is a float or an ``(N,)`` array.
     """
-    m = mass_matrix_entries(xp, c, th, tp)
-    h1, h2, h3 = _bias(xp, c, th, wh, tp, wp)
+    tr = trig(xp, th, tp)
+    m = mass_matrix_entries(xp, c, th, tp, tr)
+    h1, h2, h3 = _bias(c, tr, wh, wp)
     g1, g2, g3 = _solve_sym3(*m, -h1, -h2, -h3)
     zero = 0.0 * th
     b1, b2, b3 = _solve_sym3(*m, 1.0 + zero, zero, zero)
@@ -183,13 +204,14 @@ def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_f
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
-    m = mass_matrix_entries(xp, c, th, tp)
-    h1, h2, h3 = _bias(xp, c, th, wh, tp, wp)
+    tr = trig(xp, th, tp)
+    m = mass_matrix_entries(xp, c, th, tp, tr)
+    h1, h2, h3 = _bias(c, tr, wh, wp)
     q1, q2, q3 = force - h1, -h2, -h3
     if payload_force is not None:  # None skips the wind terms on the hot path
         q1 = q1 + payload_force
-        q2 = q2 + payload_force * c.L1 * xp.cos(th)
-        q3 = q3 + payload_force * c.L2 * xp.cos(tp)
+        q2 = q2 + payload_force * c.L1 * tr.ch
+        q3 = q3 + payload_force * c.L2 * tr.cp
     a1, a2, a3 = _solve_sym3(*m, q1, q2, q3)
     D1, D2, D3 = d_unmatched
     return (v, a1 + D1, wh, a2 + D2, wp, a3 + D3)

@@ -105,10 +105,10 @@ def test_literal_formulation_diverges_without_limit_and_saturates_with_it():
         free = simulate(
             make_controller(name, formulation="paper", num_envs=2),
             CASES,
-            duration=2.5,
+            duration=3.0,
             max_force=1e12,
         )
-        assert free.terminated.all(), name  # sway/rail/divergence within 2.5 s
+        assert free.terminated.all(), name  # sway/rail/divergence within 3 s
         assert (np.nanmax(np.abs(free.force), axis=1) > 1e4).all()
         limited = simulate(
             make_controller(name, formulation="paper", num_envs=2), CASES, duration=1.3

@@ -128,7 +128,7 @@ def test_episode_streams_are_spawned_without_drawing_from_the_generator():
     rng, _ = seeding.np_random(3)
     before = rng.bit_generator.state
     children = episode_streams(rng)
-    assert rng.bit_generator.state == before and len(children) == 3
+    assert rng.bit_generator.state == before and len(children) == 4
     again = episode_streams(seeding.np_random(3)[0])
     assert [c.random() for c in children] == [c.random() for c in again]
 

@@ -396,8 +396,11 @@ def test_straight_line_rk4_is_bit_for_bit_physics():
 
 def test_straight_line_code_is_traced_from_physics():
     source = straight_line.traced_source(wind=False)
-    assert source.count("tanh(") == 12 and source.count("cos(") == 12  # 3 each per RK4 stage
+    assert source.count("tanh(") == 12  # 3 per RK4 stage (friction)
+    assert source.count("cos(") == 8 and source.count("sin(") == 8  # physics.trig: 2 each
     assert "pf" not in source and "pf" in straight_line.traced_source(wind=True)
+    baked = straight_line.traced_source(False, constants=physics.coefficients(TABLE2))
+    assert "c_" not in baked and " 1.0 * " not in baked and " 0.0 * " not in baked  # folded
 
 
 def test_throughput_benchmark_quick_run_writes_its_table(tmp_path):
@@ -411,6 +414,21 @@ def test_throughput_benchmark_quick_run_writes_its_table(tmp_path):
     for row in ("naive reference", "scalar env + NSSTC", "vector env + NSSTC", "N=1024"):
         assert row in text
     assert "## Memory" in text and "| RSS [MiB] |" in text
+
+
+@pytest.mark.parametrize("num_envs", [1, 5])
+def test_batched_control_affine_is_bit_for_bit_physics(num_envs):
+    rng = np.random.default_rng(2)
+    plants = [TABLE2.replace(m_p=1.0 + i, L2=0.2 + 0.1 * i) for i in range(num_envs)]
+    shared = physics.coefficients(TABLE2, friction=False)
+    per_instance = physics.stack_coefficients([physics.coefficients(p) for p in plants])
+    for c in (shared, per_instance):
+        model = straight_line.BatchedControlAffine(c, num_envs)
+        for _ in range(3):  # the buffers are reused between calls
+            angles = tuple(rng.normal(0.0, 0.5, num_envs) for _ in range(4))
+            want = physics.control_affine(np, c, *angles)
+            for w, g in zip(want, model(*angles)):
+                np.testing.assert_array_equal(g, w)
 
 
 @pytest.mark.parametrize("num_envs", [1, 5])
@@ -429,7 +447,8 @@ def test_batched_straight_line_rk4_is_bit_for_bit_physics(num_envs):
                 u, t = rng.normal(0.0, 100.0, num_envs), rng.uniform(0.0, 10.0, num_envs)
                 d = tuple(rng.uniform(-0.1, 0.1, num_envs) for _ in range(3))
                 want = physics.rk4_step(np, c, state, u, 0.001, t, matched, d, wind)
-                for _ in range(2):  # the buffers are reused between calls
-                    got = stepper(state, u, 0.001, t, matched, d, wind)
+                stages = None if matched is None else tuple(matched(t + h) for h in (0.0, 0.5 * 0.001, 0.001))
+                for given in (matched, stages, matched):  # buffers are reused between calls
+                    got = stepper(state, u, 0.001, t, given, d, wind)
                     for w, g in zip(want, got):
                         np.testing.assert_array_equal(g, w)

@@ -9,6 +9,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
 
 from .. import physics, straight_line
 from ..actuator import Actuator
@@ -32,6 +33,7 @@ __all__ = [
     "PAPER_ZERO_STATE",
     "DPCraneEnv",
     "episode_streams",
+    "first_episode_stream",
     "scenario_sensor",
     "scenario_wind",
 ]
@@ -56,16 +58,17 @@ BLOW_UP = 1e9
 INITIAL_STATE_HALF_WIDTH = np.array([0.05, 0.05, 0.02, 0.02, 0.02, 0.02])
 InputFn = Callable[[np.ndarray, float], float]
 #: Child generators spawned from an episode's generator at every reset, in this order.
-EPISODE_STREAMS = ("plant", "wind", "sensor")
+EPISODE_STREAMS = ("plant", "wind", "sensor", "unmatched")
 
 
 def episode_streams(rng: np.random.Generator) -> list[np.random.Generator]:
-    """The per-episode child generators of :data:`EPISODE_STREAMS` (plant, wind, sensor).
+    """The per-episode child generators of :data:`EPISODE_STREAMS` (plant, wind,
+    sensor, unmatched disturbance).
 
     ``Generator.spawn`` derives them from ``rng``'s seed sequence without drawing
-    from ``rng``, so the initial state and the unmatched disturbance (drawn from
-    ``rng`` itself) are the same whichever components a scenario switches on, and
-    one component's draws never shift another's. A generator without a seed
+    from ``rng``, so the initial state (drawn from ``rng`` itself) and the
+    unmatched disturbance are the same whichever components a scenario switches
+    on, and one component's draws never shift another's. A generator without a seed
     sequence falls back to seeding the children from ``rng``'s own draws.
     """
     try:
@@ -73,6 +76,13 @@ def episode_streams(rng: np.random.Generator) -> list[np.random.Generator]:
     except (TypeError, ValueError):
         seeds = rng.integers(0, 2**63, size=len(EPISODE_STREAMS))
         return [np.random.default_rng(int(s)) for s in seeds]
+
+
+def first_episode_stream(seed: int, name: str) -> np.random.Generator:
+    """The ``name`` stream (one of :data:`EPISODE_STREAMS`) of the first episode after
+    ``reset(seed=seed)``: what that episode's component draws from."""
+    rng, _ = seeding.np_random(int(seed))
+    return episode_streams(rng)[EPISODE_STREAMS.index(name)]
 
 
 def scenario_wind(scenario: Scenario, wind):
@@ -225,9 +235,9 @@ class DPCraneEnv(gym.Env):
 
     * **Per-episode draws**, in this order at every reset: the initial state from
       ``env.np_random`` (unless fixed by the scenario or the reset option); then
-      three child generators spawned from ``env.np_random`` (``Generator.spawn``,
-      which draws nothing from it): plant, wind, sensor. The unmatched disturbance
-      draws from ``env.np_random`` itself as time advances. So a seed gives the
+      four child generators spawned from ``env.np_random`` (``Generator.spawn``,
+      which draws nothing from it): plant, wind, sensor and unmatched disturbance,
+      each read only by its component. So a seed gives the
       same start, unmatched disturbance, plant and gusts under every scenario that
       has them, and under every policy (common random numbers).
     * **Mismatch** (``parameter_ranges``): the plant integrated this episode is
@@ -481,12 +491,12 @@ class DPCraneEnv(gym.Env):
         # Draw order (documented in the class docstring): initial state from
         # np_random, child streams spawned from it, plant, then the streams' resets.
         self._state = self._initial_state(options.get("initial_state"))
-        plant_rng, wind_rng, sensor_rng = episode_streams(self.np_random)
+        plant_rng, wind_rng, sensor_rng, unmatched_rng = episode_streams(self.np_random)
         self._draw_plant(plant_rng)
         self.reference = self.make_reference(float(self._state[0]), target)
         self._substep = 0
         self._last_force = self._last_input = self._last_friction = 0.0
-        self.unmatched_disturbance.reset([self.np_random])
+        self.unmatched_disturbance.reset([unmatched_rng])
         self._last_matched = float(self.matched_disturbance.force(0.0))
         self._last_unmatched = np.zeros(3)
         self._last_wind = 0.0

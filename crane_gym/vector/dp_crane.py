@@ -45,6 +45,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import physics, straight_line
+from ..disturbances import NoMatchedDisturbance, PaperMatchedDisturbance
 from ..envs.dp_crane import BLOW_UP, DPCraneEnv, build_observation, episode_streams
 from ..params import TABLE2, CraneParams
 from ..reference import _quintic
@@ -56,6 +57,43 @@ VectorInputFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 #: Attributes that differ between instances (``get_attr`` returns one value per instance).
 PER_INSTANCE_ATTRS = ("state", "measured_state", "time", "target", "np_random", "params")
+
+
+class MatchedForceTable:
+    """The matched force at the RK4 stage times ``k dt``, ``k dt + dt/2``, ``k dt + dt``
+    of every substep ``k`` of an episode, computed once.
+
+    The matched disturbance is a function of time only and an instance's time is
+    ``k dt`` (an integer substep count), so a table lookup per substep replaces
+    three evaluations of ``force`` on ``(N,)`` times; the table is built by that
+    same ``force`` on the same times, so the values are the same. Substeps past the
+    table (an episode longer than the time limit) are evaluated directly.
+    """
+
+    @classmethod
+    def of(cls, disturbance, dt: float, substeps: int):
+        """The table of ``disturbance``, or ``None`` unless its ``force`` is the library's
+        own time-only one (a user's may depend on the instance, or on the call)."""
+        own = (PaperMatchedDisturbance.force, NoMatchedDisturbance.force)
+        if getattr(type(disturbance), "force", None) not in own:
+            return None
+        return cls(disturbance.force, dt, substeps)
+
+    def __init__(self, force: Callable, dt: float, substeps: int):
+        self.force, self.dt = force, dt
+        t = np.arange(substeps + 1) * dt
+        values = (force(t), force(t + 0.5 * dt), force(t + dt))
+        self._values = tuple(
+            np.broadcast_to(np.asarray(v, dtype=np.float64), t.shape) for v in values
+        )
+        self.size = t.size
+
+    def stage_values(self, substep: np.ndarray, t: np.ndarray) -> tuple:
+        """``(d(t), d(t + dt/2), d(t + dt))`` for instances at ``substep`` (times ``t``)."""
+        if substep.max() < self.size:
+            return tuple(v[substep] for v in self._values)
+        dt = self.dt
+        return (self.force(t), self.force(t + 0.5 * dt), self.force(t + dt))
 
 
 class DPCraneVectorEnv(VectorEnv):
@@ -124,6 +162,10 @@ class DPCraneVectorEnv(VectorEnv):
             plants, per_instance=randomised
         )
         self._rk4 = straight_line.BatchedRK4(self.coefs, self.num_envs)
+        self._tabulated = self.matched_disturbance  # a replaced disturbance is not tabulated
+        self._matched_table = MatchedForceTable.of(
+            self.matched_disturbance, self.dt, self.max_substeps + self.n_substeps
+        )
 
         self.single_action_space = template.action_space
         self.single_observation_space = template.observation_space
@@ -142,6 +184,7 @@ class DPCraneVectorEnv(VectorEnv):
         self._last_wind = np.zeros(n)
         self._wind_rngs: list = [None] * n
         self._sensor_rngs: list = [None] * n
+        self._unmatched_rngs: list = [None] * n
         self._plant_info = {
             k: np.array([float(getattr(p, k)) for p in plants]) for k in TABLE2.as_dict()
         }
@@ -363,7 +406,8 @@ class DPCraneVectorEnv(VectorEnv):
                 self._state[i] = self.scenario.draw_initial_state(rng)
             else:
                 self._state[i] = initial[i]
-            plant_rng, self._wind_rngs[i], self._sensor_rngs[i] = episode_streams(rng)
+            streams = episode_streams(rng)
+            plant_rng, self._wind_rngs[i], self._sensor_rngs[i], self._unmatched_rngs[i] = streams
             if ranges is not None:
                 self._set_plant(i, ranges.sample(self._base_plants[i], plant_rng))
             self._ref_start[i] = self._state[i, 0]
@@ -375,7 +419,7 @@ class DPCraneVectorEnv(VectorEnv):
         self._last_unmatched[mask] = 0.0
         self._last_wind[mask] = 0.0
         rows = None if mask.all() else mask
-        self.unmatched_disturbance.reset(self._rngs, rows)
+        self.unmatched_disturbance.reset(self._unmatched_rngs, rows)
         self._last_matched[mask] = self.matched_disturbance.force(np.zeros(idx.size))
         if self.wind is not None:
             self.wind.reset(self._wind_rngs, rows)
@@ -461,8 +505,9 @@ class DPCraneVectorEnv(VectorEnv):
     def _integrate(self, held, input_fn, active: np.ndarray) -> np.ndarray:
         """Run ``n_substeps`` RK4 substeps on the ``active`` instances; returns divergence."""
         dt = self.dt
-        matched = self.matched_disturbance.force
         sample = self.unmatched_disturbance.sample
+        matched = self.matched_disturbance.force
+        table = self._matched_table if self._tabulated is self.matched_disturbance else None
         wind, sensor, actuator = self.wind, self.sensor, self.actuator
         max_change = actuator.max_change(dt)
         active = active.copy()
@@ -491,6 +536,8 @@ class DPCraneVectorEnv(VectorEnv):
                 pf = np.asarray(wind.sample(t_sample), dtype=np.float64)
             self._sample_t = t_sample
             d = np.ascontiguousarray(unmatched.T)
+            if table is not None:
+                matched = table.stage_values(self._substep, t)
             new = self._rk4(state, u, dt, t, matched, (d[0], d[1], d[2]), pf)
             finite = (np.abs(np.stack(new)) < BLOW_UP).all(axis=0)  # False for NaN too
             if everyone:
