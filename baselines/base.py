@@ -36,6 +36,22 @@ def _rows_dot(rows: np.ndarray, vector: np.ndarray) -> np.ndarray:
     return np.einsum("ij,j->i", rows, vector)
 
 
+def _surface_model(gamma):
+    """``(Gamma B(X), Gamma f(X))`` of the nominal model, ``f = (v, g1, wh, g2, wp, g3)``
+    the drift of ``X' = f(X) + B(X) F`` (eq. 2), written over ``xp`` so that
+    :class:`~crane_gym.straight_line.BatchedFunction` can trace it with ``Gamma``
+    baked in."""
+    G0, G1, G2, G3, G4, G5 = (float(g) for g in gamma)
+
+    def model(xp, c, v, th, wh, tp, wp):
+        g1, g2, g3, b1, b2, b3 = physics.control_affine(xp, c, th, wh, tp, wp)
+        gamma_b = G1 * b1 + G3 * b2 + G5 * b3
+        gamma_f = G0 * v + G1 * g1 + G2 * wh + G3 * g2 + G4 * wp + G5 * g3
+        return gamma_b, gamma_f
+
+    return model
+
+
 class Evaluation(NamedTuple):
     """Everything one control evaluation produces; all fields are ``(N,)`` arrays."""
 
@@ -90,6 +106,7 @@ class SlidingModeController:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         self.params = params
         self.nominal_params = nominal_params
+        self.generation = 0  # bumped whenever the internal state or the gains change
         self.dt = float(dt)
         self._setup_surface(params.surface)
         self._allocate(int(num_envs))
@@ -116,7 +133,10 @@ class SlidingModeController:
 
     def _allocate(self, n: int) -> None:
         self.num_envs = n
-        self._model = straight_line.BatchedControlAffine(self.coefs, n)
+        model = _surface_model(self.surface.Gamma)
+        args = ("v", "th", "wh", "tp", "wp")
+        key = ("surface", self.surface.Gamma)
+        self._model = straight_line.BatchedFunction(model, args, self.coefs, n, key)
         self.e0 = np.zeros((n, 6))
         self.integral = np.zeros(n)
         self.w_state = np.zeros(n)
@@ -125,7 +145,8 @@ class SlidingModeController:
             setattr(self, name, np.zeros(n))
         self.singular = np.zeros(n, dtype=bool)
         for name in self.TUNABLES:
-            setattr(self, name, np.full(n, float(getattr(self.params, name))))
+            self._set_gain(name, np.full(n, float(getattr(self.params, name))))
+        self._gains_changed()
 
     # Episode state ------------------------------------------------------
     def reset(self, state, reference, mask=None) -> None:
@@ -140,6 +161,7 @@ class SlidingModeController:
             arr[sel] = 0.0
         self.singular[sel] = False
         self.u_eq[sel] = self.force[sel] = 0.0
+        self.generation += 1
 
     def _check_mask(self, mask) -> np.ndarray:
         m = np.asarray(mask, dtype=bool).reshape(-1)
@@ -162,7 +184,10 @@ class SlidingModeController:
 
     # Gains ----------------------------------------------------------------
     def set_tunables(self, mask=None, **values) -> None:
-        """Set per-instance gains (``(N,)`` arrays or scalars), e.g. ``theta=``, ``gamma=``."""
+        """Set per-instance gains (``(N,)`` arrays or scalars), e.g. ``theta=``, ``gamma=``.
+
+        This is the only way to change them: the gain attributes are read-only arrays.
+        """
         unknown = set(values) - set(self.TUNABLES)
         if unknown:
             raise ValueError(
@@ -173,7 +198,19 @@ class SlidingModeController:
         for name, value in values.items():
             arr = np.asarray(value, dtype=np.float64)
             self._validate_tunable(name, arr)
-            getattr(self, name)[sel] = arr
+            gains = getattr(self, name).copy()
+            gains[sel] = arr
+            self._set_gain(name, gains)
+        self._gains_changed()
+
+    def _set_gain(self, name: str, gains: np.ndarray) -> None:
+        # Read-only, so that gains change only here and derived values stay in step.
+        gains.flags.writeable = False
+        setattr(self, name, gains)
+
+    def _gains_changed(self) -> None:
+        """Hook: recompute what subclasses derive from their gains (call the base)."""
+        self.generation += 1
 
     def _validate_tunable(self, name: str, values: np.ndarray) -> None:
         if not np.isfinite(values).all() or (values < 0.0).any():
@@ -188,15 +225,13 @@ class SlidingModeController:
         state, reference = self._check_arrays(state, reference)
         e = state - reference
         x, v, th, wh, tp, wp = physics.state_components(state)
-        g1, g2, g3, b1, b2, b3 = self._model(th, wh, tp, wp)  # physics.control_affine, bit for bit
+        gamma_b, gamma_f = self._model(v, th, wh, tp, wp)
         Gm = self.Gamma
-        gamma_b = Gm[1] * b1 + Gm[3] * b2 + Gm[5] * b3
         floor = self.surface.min_gamma_b
         singular = np.abs(gamma_b) < floor
         if singular.any():
             gamma_b = np.where(singular, np.where(gamma_b < 0.0, -floor, floor), gamma_b)
         # Gamma G: G is everything in e' that is neither A e nor B u.
-        gamma_f = Gm[0] * v + Gm[1] * g1 + Gm[2] * wh + Gm[3] * g2 + Gm[4] * wp + Gm[5] * g3
         gamma_ae = _rows_dot(e, self.Gamma_A)
         gamma_g = gamma_f - gamma_ae
         if reference_rate is not None:
@@ -219,14 +254,19 @@ class SlidingModeController:
             singular,
         )
 
-    def compute(self, state, reference, reference_rate=None) -> np.ndarray:
-        """The force ``(N,)`` [N] to hold over the next substep; then advance by ``dt``."""
-        ev = self.evaluate(state, reference, reference_rate)
+    def compute(self, state, reference, reference_rate=None, *, evaluation=None) -> np.ndarray:
+        """The force ``(N,)`` [N] to hold over the next substep; then advance by ``dt``.
+
+        ``evaluation`` is :meth:`evaluate` of these same arguments, if the caller has
+        it already (made since :attr:`generation` last changed).
+        """
+        ev = self.evaluate(state, reference, reference_rate) if evaluation is None else evaluation
         self.xi, self.w, self.u_eq, self.u_sw, self.force = ev.xi, ev.w, ev.u_eq, ev.u_sw, ev.force
         self.singular |= ev.singular
         self.integral = self.integral + self.dt * ev.surface_rate
         self.w_state = self.w_state + self.dt * ev.w_rate
         self.clock = self.clock + self.dt
+        self.generation += 1
         return ev.force
 
     def _switching(self, xi, w, t):

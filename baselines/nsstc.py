@@ -32,15 +32,21 @@ class NSSTC(SlidingModeController):
         else:
             super()._validate_tunable(name, values)
 
+    def _gains_changed(self) -> None:
+        super()._gains_changed()
+        theta = self.theta
+        self._y, self._M = (theta - 1.0) / theta, (theta - 2.0) / theta
+        self._minus_lambda1, self._minus_lambda3 = -self.lambda1, -self.lambda3
+        self._minus_rate = -np.abs(self.gamma)
+
     @property
     def exponents(self):
         """``(y, M)`` per instance."""
-        return (self.theta - 1.0) / self.theta, (self.theta - 2.0) / self.theta
+        return self._y, self._M
 
     def _switching(self, xi, w, t):
-        y, M = self.exponents
         s = np.sign(xi)
         mag = np.abs(xi)
-        decay = np.exp(-np.abs(self.gamma) * t)
-        v = -self.lambda1 * mag**y * s - self.lambda2 * xi * decay + w
-        return v, -self.lambda3 * mag**M * s - self.lambda4 * xi
+        decay = np.exp(self._minus_rate * t)
+        v = self._minus_lambda1 * mag**self._y * s - self.lambda2 * xi * decay + w
+        return v, self._minus_lambda3 * mag**self._M * s - self.lambda4 * xi

@@ -57,7 +57,7 @@ class Actuator:
         """Clip a physical input (force or voltage) to the actuator limit."""
         if isinstance(u, float):
             return min(max(u, -self.limit), self.limit)
-        return np.clip(u, -self.limit, self.limit)
+        return np.minimum(np.maximum(u, -self.limit), self.limit)  # np.clip, minus its wrapper
 
     def max_change(self, dt: float) -> float | None:
         """Largest input change per substep of ``dt`` seconds (``None``: no rate limit)."""

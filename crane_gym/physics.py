@@ -153,13 +153,15 @@ def mass_matrix_entries(xp, c: Coefficients, th, tp, tr: Trig | None = None):
     )
 
 
-def _bias(c: Coefficients, tr: Trig, wh, wp):
-    """Coriolis/centrifugal plus gravity terms ``c(q, q') + G(q)``."""
+def _minus_bias(c: Coefficients, tr: Trig, wh, wp):
+    """``-(c(q, q') + G(q))``, the Coriolis/centrifugal and gravity terms moved to the
+    right-hand side (negated here, where the signs fold into the constants)."""
     sh, sp, shp = tr.sh, tr.sp, tr.s_hp
+    wh2, wp2 = wh * wh, wp * wp
     return (
-        -c.M_hp_L1 * sh * wh * wh - c.mp_L2 * sp * wp * wp,
-        c.mp_L1_L2 * shp * wp * wp + c.M_hp_g_L1 * sh,
-        -c.mp_L1_L2 * shp * wh * wh + c.mp_g_L2 * sp,
+        c.M_hp_L1 * sh * wh2 + c.mp_L2 * sp * wp2,
+        -c.mp_L1_L2 * shp * wp2 - c.M_hp_g_L1 * sh,
+        c.mp_L1_L2 * shp * wh2 - c.mp_g_L2 * sp,
     )
 
 
@@ -186,8 +188,8 @@ def control_affine(xp, c: Coefficients, th, wh, tp, wp):
     """
     tr = trig(xp, th, tp)
     m = mass_matrix_entries(xp, c, th, tp, tr)
-    h1, h2, h3 = _bias(c, tr, wh, wp)
-    g1, g2, g3 = _solve_sym3(*m, -h1, -h2, -h3)
+    r1, r2, r3 = _minus_bias(c, tr, wh, wp)
+    g1, g2, g3 = _solve_sym3(*m, r1, r2, r3)
     zero = 0.0 * th
     b1, b2, b3 = _solve_sym3(*m, 1.0 + zero, zero, zero)
     return g1, g2, g3, b1, b2, b3
@@ -206,8 +208,8 @@ def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_f
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
     tr = trig(xp, th, tp)
     m = mass_matrix_entries(xp, c, th, tp, tr)
-    h1, h2, h3 = _bias(c, tr, wh, wp)
-    q1, q2, q3 = force - h1, -h2, -h3
+    r1, q2, q3 = _minus_bias(c, tr, wh, wp)
+    q1 = force + r1
     if payload_force is not None:  # None skips the wind terms on the hot path
         q1 = q1 + payload_force
         q2 = q2 + payload_force * c.L1 * tr.ch

@@ -24,19 +24,20 @@ import math
 import re
 from collections.abc import Callable
 
+import numpy as np
+
 from . import physics
 
 __all__ = [
-    "BatchedControlAffine",
+    "BatchedFunction",
     "BatchedRK4",
-    "control_affine_source",
+    "acceleration_source",
     "rk4_step",
     "traced_source",
 ]
 
 _STATE = ("x", "v", "th", "wh", "tp", "wp")
 _INPUTS = ("u", "dt", "D1", "D2", "D3", "d0", "dh", "d1")
-_ANGLES = ("th", "wh", "tp", "wp")
 _cache: dict = {}
 _CACHE_SIZE = 256
 _last_stepper: dict = {}
@@ -202,14 +203,20 @@ def traced_source(wind: bool, name: str = "rk4", constants=None) -> str:
     return _trace(build, (*_STATE, *_INPUTS, *(("pf",) if wind else ())), name, constants)
 
 
-def control_affine_source(name: str = "control_affine", constants=None) -> str:
-    """Source of ``name(th, wh, tp, wp, [*coefs])`` returning ``physics.control_affine``'s
-    ``(g1, g2, g3, b1, b2, b3)`` (``coefs`` as :func:`_trace`)."""
+def acceleration_source(wind: bool, name: str = "accelerations", constants=None) -> str:
+    """Source of ``name(x, v, th, wh, tp, wp, u, D1, D2, D3, d, [pf,] *coefs)`` returning
+    the three accelerations of ``physics.derivatives`` (the other three derivatives
+    are the velocities themselves); ``d`` is the matched force at the stage time."""
 
     def build(xp, coefs, sym):
-        return physics.control_affine(xp, coefs, *(sym[n] for n in _ANGLES))
+        state = tuple(sym[n] for n in _STATE)
+        unmatched = (sym["D1"], sym["D2"], sym["D3"])
+        extra = (sym["pf"],) if wind else ()
+        k = physics.derivatives(xp, coefs, state, sym["u"], sym["d"], unmatched, *extra)
+        return k[1], k[3], k[5]
 
-    return _trace(build, _ANGLES, name, constants)
+    args = (*_STATE, "u", "D1", "D2", "D3", "d", *(("pf",) if wind else ()))
+    return _trace(build, args, name, constants)
 
 
 def _live_lines(lines: list[str], outputs: list[str]) -> list[str]:
@@ -266,11 +273,17 @@ def rk4_step(c, state, u, dt, t, matched, d_unmatched, payload_force=None):
 _UFUNCS = {"+": "add", "-": "subtract", "*": "multiply", "/": "divide"}
 
 
-def _buffered_source(src: str) -> tuple[str, int]:
+def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
     """Traced source rewritten as ``ufunc(a, b, out=B[k])`` calls, buffers reused once
-    their value is dead, and the number of buffers. Only the outputs get fresh arrays."""
+    their value is dead, and the number of buffers. The outputs get fresh arrays, or
+    with ``into_outputs`` are written into the arrays of an extra argument ``O``."""
     head, *body, ret = src.splitlines()
-    outputs = set(re.findall(r"\bt\d+\b", ret))
+    returned = re.findall(r"\b\w+\b", ret)[1:]
+    outputs = {name: k for k, name in enumerate(returned)}
+    if into_outputs and not (
+        len(outputs) == len(returned) and all(re.fullmatch(r"t\d+", n) for n in outputs)
+    ):
+        raise TypeError("outputs written in place must be distinct traced values")
     parsed = [line.strip().split(" = ", 1) for line in body]
     last_use = {}
     for i, (_, expr) in enumerate(parsed):
@@ -292,7 +305,8 @@ def _buffered_source(src: str) -> tuple[str, int]:
             if last_use[name] == i and name in slot:
                 free.append(slot.pop(name))
         if target in outputs:
-            lines.append(f"{target} = {call})")
+            into = f", out=O[{outputs[target]}]" if into_outputs else ""
+            lines.append(f"{target} = {call}{into})")
             continue
         if free:
             k = free.pop()
@@ -300,7 +314,7 @@ def _buffered_source(src: str) -> tuple[str, int]:
             k, n_slots = n_slots, n_slots + 1
         slot[target] = k
         lines.append(f"{target} = {call}, out=B[{k}])")
-    head = head.replace("):", ", B):")
+    head = head.replace("):", ", B, O):" if into_outputs else ", B):")
     return head + "\n" + "".join(
         f"    {line}\n" for line in lines
     ) + f"    {ret.strip()}\n", n_slots
@@ -320,28 +334,21 @@ def _named_literals(src: str) -> tuple[str, dict[str, float]]:
     return src, {name: value for value, name in names.items()}
 
 
-def _batched_function(kind: str, wind: bool, constants):
-    """``(function, number of buffers)`` of the buffered ``kind`` ("rk4" or
-    "control_affine") kernel, or ``False`` when the physics cannot be traced."""
-    import numpy as np
-
-    key = ("batched", kind, wind, constants)
+def _batched_function(key, make_source: Callable, into_outputs: bool):
+    """``(function, number of buffers)`` of a buffered kernel (cached under ``key``) whose
+    traced source ``make_source()`` gives, or ``False`` when it cannot be traced."""
+    key = ("batched", *key)
     hit = _cache.get(key)
     if hit is None:
         if len(_cache) > _CACHE_SIZE:
             _cache.clear()
         try:
-            if kind == "rk4":
-                traced = traced_source(wind, "_kernel", constants=constants)
-            else:
-                traced = control_affine_source("_kernel", constants=constants)
-            src, n_slots = _buffered_source(traced)
+            src, n_slots = _buffered_source(make_source(), into_outputs=into_outputs)
             src, literals = _named_literals(src)
             namespace = {name: np.array(value) for name, value in literals.items()}
             namespace.update({name: getattr(np, name) for name in (*_UFUNCS.values(), "negative")})
             namespace.update(sin=np.sin, cos=np.cos, tanh=np.tanh)
-            label = f"<crane_gym.straight_line batched {kind} wind={wind}>"
-            exec(compile(src, label, "exec"), namespace)
+            exec(compile(src, f"<crane_gym.straight_line batched {key[1]}>", "exec"), namespace)
             hit = (namespace["_kernel"], n_slots)
         except TypeError:
             hit = False
@@ -361,33 +368,47 @@ class _BufferedKernel:
         self._extra = () if shared else tuple(c)
         self._buffers: dict = {}
 
-    def _kernel(self, kind: str, wind: bool = False):
-        """``(function, buffers)``, or ``None`` to use the reference (see the subclasses)."""
-        import numpy as np
-
-        compiled = _batched_function(kind, wind, self._constants) if self.num_envs > 1 else False
+    def _kernel(self, key: tuple, make_source: Callable, into_outputs: bool = False):
+        """``(function, buffers)``, or ``None`` to use the reference: for ``N = 1``
+        NumPy's ``out=`` path on one-element arrays is slower than plain calls."""
+        if self.num_envs == 1:
+            return None
+        compiled = _batched_function((*key, self._constants), make_source, into_outputs)
         if compiled is False:
             return None
         fn, n_slots = compiled
-        buffers = self._buffers.get(wind)
+        buffers = self._buffers.get(key)
         if buffers is None:
-            buffers = self._buffers[wind] = [np.empty(self.num_envs) for _ in range(n_slots)]
+            buffers = self._buffers[key] = [np.empty(self.num_envs) for _ in range(n_slots)]
         return fn, buffers
 
 
-class BatchedControlAffine(_BufferedKernel):
-    """``physics.control_affine(numpy, c, th, wh, tp, wp)`` for ``(N,)`` components, bit
-    for bit, as buffered straight-line ufunc calls (the batched controllers' model
-    evaluation; ``N = 1`` uses the reference, as :class:`BatchedRK4`). Not re-entrant."""
+class BatchedFunction(_BufferedKernel):
+    """``fn(numpy, c, *components)`` for ``(N,)`` components, bit for bit, as buffered
+    straight-line ufunc calls traced from ``fn`` (which must be written generically
+    over ``xp`` like :mod:`crane_gym.physics` and return a tuple).
 
-    def __call__(self, th, wh, tp, wp):
-        import numpy as np
+    ``key`` names ``fn`` together with any constants it closes over (it is the cache
+    key of the compiled kernel). The batched controllers evaluate their nominal
+    model this way. Not re-entrant.
+    """
 
-        kernel = self._kernel("control_affine")
+    def __init__(self, fn: Callable, arg_names, c: physics.Coefficients, num_envs: int, key):
+        super().__init__(c, num_envs)
+        self.fn, self.arg_names, self.key = fn, tuple(arg_names), ("function", *key)
+
+    def _source(self) -> str:
+        def build(xp, coefs, sym):
+            return self.fn(xp, coefs, *(sym[n] for n in self.arg_names))
+
+        return _trace(build, self.arg_names, "_kernel", self._constants)
+
+    def __call__(self, *components):
+        kernel = self._kernel(self.key, self._source)
         if kernel is None:
-            return physics.control_affine(np, self.coefs, th, wh, tp, wp)
+            return self.fn(np, self.coefs, *components)
         fn, buffers = kernel
-        return fn(th, wh, tp, wp, *self._extra, buffers)
+        return fn(*components, *self._extra, buffers)
 
 
 def _stage_function(values: tuple) -> Callable:
@@ -397,28 +418,62 @@ def _stage_function(values: tuple) -> Callable:
 
 
 class BatchedRK4(_BufferedKernel):
-    """``physics.rk4_step(numpy, c, ...)`` for ``(N,)`` components, bit for bit, as
-    straight-line ufunc calls writing into buffers this object owns (fewer Python calls
-    and no allocation per operation). ``matched`` may also be the three stage values
-    ``(d(t), d(t + dt/2), d(t + dt))`` already computed. For ``N = 1`` NumPy's ``out=`` path on
-    one-element arrays is slower than the reference, which is then used. One per
-    vector env; not re-entrant."""
+    """``physics.rk4_step(numpy, c, ...)`` for ``(N,)`` components, bit for bit.
+
+    The accelerations of each stage are the traced :func:`acceleration_source` as
+    buffered ufunc calls, written into rows of ``(6, N)`` stage-derivative arrays;
+    the RK4 combinations (``s + dt/2 k``, ...) then take one call per stage for all
+    six components, in ``physics.rk4_step``'s order of operations. ``matched`` may
+    also be the three stage values ``(d(t), d(t + dt/2), d(t + dt))`` already
+    computed. For ``N = 1`` NumPy's ``out=`` path on one-element arrays is slower
+    than the reference, which is then used. One per vector env; not re-entrant.
+    """
 
     def __call__(self, state, u, dt, t, matched, d_unmatched, payload_force=None):
-        import numpy as np
+        """The six new ``(N,)`` components from a tuple of six."""
+        new = self.step_array(np.stack(state), u, dt, t, matched, d_unmatched, payload_force)
+        return tuple(new)
 
-        kernel = self._kernel("rk4", payload_force is not None)
-        if kernel is None:
-            if isinstance(matched, tuple):
-                matched = _stage_function(matched)
-            c = self.coefs
-            return physics.rk4_step(np, c, state, u, dt, t, matched, d_unmatched, payload_force)
-        fn, buffers = kernel
+    def step_array(self, state, u, dt, t, matched, d_unmatched, payload_force=None):
+        """The new ``(6, N)`` state from a ``(6, N)`` one (a fresh array)."""
+        wind = payload_force is not None
+        kernel = self._kernel(
+            ("accelerations", wind),
+            lambda: acceleration_source(wind, "_kernel", constants=self._constants),
+            into_outputs=True,
+        )
         if matched is None:
-            d0 = dh = d1 = 0.0
+            stages = (0.0, 0.0, 0.0)
         elif isinstance(matched, tuple):
-            d0, dh, d1 = matched
+            stages = matched
         else:
-            d0, dh, d1 = matched(t), matched(t + 0.5 * dt), matched(t + dt)
-        wind_arg = () if payload_force is None else (payload_force,)
-        return fn(*state, u, dt, *d_unmatched, d0, dh, d1, *wind_arg, *self._extra, buffers)
+            stages = (matched(t), matched(t + 0.5 * dt), matched(t + dt))
+        if kernel is None:
+            args = (tuple(state), u, dt, t, _stage_function(stages), d_unmatched, payload_force)
+            return np.stack(physics.rk4_step(np, self.coefs, *args))
+        fn, buffers = kernel
+        k = self._stage_arrays()
+        half = 0.5 * dt
+        inputs = (u, *d_unmatched)
+        extra = (() if payload_force is None else (payload_force,)) + self._extra
+        stage, scratch = state, k[4]
+        plan = ((None, stages[0]), (half, stages[1]), (half, stages[1]), (dt, stages[2]))
+        for j, (step, d) in enumerate(plan):
+            if step is not None:  # s + step * k_prev, as physics.rk4_step
+                np.multiply(step, k[j - 1], out=scratch)
+                stage = np.add(state, scratch, out=k[5])
+            k[j][0::2] = stage[1::2]  # x' = v, th' = wh, tp' = wp
+            fn(*stage, *inputs, d, *extra, buffers, (k[j][1], k[j][3], k[j][5]))
+        total = np.multiply(2.0, k[1], out=scratch)  # s + dt/6 (k1 + 2 k2 + 2 k3 + k4)
+        np.add(k[0], total, out=total)
+        np.add(total, np.multiply(2.0, k[2], out=k[5]), out=total)
+        np.add(total, k[3], out=total)
+        np.multiply(dt / 6.0, total, out=total)
+        return np.add(state, total)
+
+    def _stage_arrays(self) -> list:
+        """Four stage derivatives, a scratch and a stage-state array, ``(6, N)`` each."""
+        arrays = self._buffers.get("stages")
+        if arrays is None:
+            arrays = self._buffers["stages"] = [np.empty((6, self.num_envs)) for _ in range(6)]
+        return arrays

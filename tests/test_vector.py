@@ -423,7 +423,8 @@ def test_batched_control_affine_is_bit_for_bit_physics(num_envs):
     shared = physics.coefficients(TABLE2, friction=False)
     per_instance = physics.stack_coefficients([physics.coefficients(p) for p in plants])
     for c in (shared, per_instance):
-        model = straight_line.BatchedControlAffine(c, num_envs)
+        names, key = ("th", "wh", "tp", "wp"), ("control_affine",)
+        model = straight_line.BatchedFunction(physics.control_affine, names, c, num_envs, key)
         for _ in range(3):  # the buffers are reused between calls
             angles = tuple(rng.normal(0.0, 0.5, num_envs) for _ in range(4))
             want = physics.control_affine(np, c, *angles)
@@ -447,8 +448,24 @@ def test_batched_straight_line_rk4_is_bit_for_bit_physics(num_envs):
                 u, t = rng.normal(0.0, 100.0, num_envs), rng.uniform(0.0, 10.0, num_envs)
                 d = tuple(rng.uniform(-0.1, 0.1, num_envs) for _ in range(3))
                 want = physics.rk4_step(np, c, state, u, 0.001, t, matched, d, wind)
-                stages = None if matched is None else tuple(matched(t + h) for h in (0.0, 0.5 * 0.001, 0.001))
+                times = (t, t + 0.5 * 0.001, t + 0.001)
+                stages = None if matched is None else tuple(matched(tt) for tt in times)
                 for given in (matched, stages, matched):  # buffers are reused between calls
                     got = stepper(state, u, 0.001, t, given, d, wind)
                     for w, g in zip(want, got):
                         np.testing.assert_array_equal(g, w)
+
+
+@pytest.mark.parametrize("env_id", ["DPCraneResidual-v0", "DPCraneTuning-v0"])
+def test_controller_loop_reuses_the_observation_evaluation_only_while_it_is_valid(env_id):
+    """The observation's controller evaluation serves the next step's first substep (9
+    fresh evaluations for 10 substeps) unless the gains changed since (tuning envs)."""
+    env = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    ctrl = env.unwrapped.controller if hasattr(env, "unwrapped") else env.controller
+    calls = []
+    evaluate = ctrl.evaluate
+    ctrl.evaluate = lambda *a, **k: calls.append(1) or evaluate(*a, **k)
+    env.step(np.zeros(env.action_space.shape, np.float32))
+    fresh_per_step = len(calls) - 1  # one more for the new observation
+    assert fresh_per_step == (9 if env_id == "DPCraneResidual-v0" else 10)

@@ -63,6 +63,7 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         )
         self._last_baseline = np.zeros(self.num_envs)
         self._last_applied = np.zeros(self.num_envs)
+        self._pending_evaluation = None
         self._integrating = np.ones(self.num_envs, dtype=bool)
         self._set_observation_space()
 
@@ -93,13 +94,26 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         moving = self.scenario.reference == "s-curve"
         step_reference = None if moving else self.reference_state()  # constant in the step
 
+        # The last observation evaluated the controller at this very state: reuse it
+        # for the first substep unless something changed since (gains, a reset, ...).
+        pending = self._pending_evaluation
+        first = [
+            pending is not None
+            and pending[0] is ctrl
+            and pending[1] == ctrl.generation
+            and pending[2] is self._measured
+        ]
+
         def input_fn(state: np.ndarray, t: np.ndarray) -> np.ndarray:
             # ``state`` is the measured state; X^d(t) and its feed-forward per substep.
+            evaluation = pending[3] if first[0] else None
+            first[0] = False
             if moving:
                 reference = self.reference_state(t)
-                baseline = ctrl.compute(state, reference, self.reference_rate(reference, t))
+                rate = self.reference_rate(reference, t)
+                baseline = ctrl.compute(state, reference, rate, evaluation=evaluation)
             else:
-                baseline = ctrl.compute(state, step_reference)
+                baseline = ctrl.compute(state, step_reference, evaluation=evaluation)
             applied = force_fn(baseline)
             # Record only running instances, as a scalar env stops at divergence.
             running = self._integrating
@@ -125,11 +139,13 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         reference = self.reference_state()
         rate = self.reference_rate(reference, self.time)
         ev = self.controller.evaluate(self._measured, reference, rate)
+        c = self.controller
+        self._pending_evaluation = (c, c.generation, self._measured, ev)
         extra = internal_features(ev.xi, ev.w, ev.force, self.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
         out = np.concatenate(parts, axis=1).astype(np.float32)
         space = self.single_observation_space
-        return np.clip(out, space.low, space.high)
+        return np.minimum(np.maximum(out, space.low), space.high)  # np.clip, faster
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros((self.num_envs, 0), dtype=np.float32)
@@ -148,9 +164,11 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             **self._extra_info(),
         }
         controller = {"name": np.where(mask, c.NAME, None).astype(object), "_name": mask.copy()}
+        hidden = None if mask.all() else ~mask
         for key, value in values.items():
             value = np.array(value, dtype=np.float64)
-            value[~mask] = 0.0
+            if hidden is not None:
+                value[hidden] = 0.0
             controller[key], controller[f"_{key}"] = value, mask.copy()
         info["controller"], info["_controller"] = controller, mask.copy()
         return info

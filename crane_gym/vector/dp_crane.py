@@ -35,6 +35,7 @@ Conventions (Gymnasium 1.x):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from types import SimpleNamespace
 from typing import Any
@@ -512,7 +513,7 @@ class DPCraneVectorEnv(VectorEnv):
         max_change = actuator.max_change(dt)
         active = active.copy()
         diverged = np.zeros(self.num_envs, dtype=bool)
-        state = tuple(self._state[:, i].copy() for i in range(6))
+        state = np.ascontiguousarray(self._state.T)  # (6, N): one row per component
         measured = self._measured.copy()
         u_rec, d_rec = self._last_input.copy(), self._last_unmatched.copy()
         w_rec = self._last_wind.copy()
@@ -524,7 +525,7 @@ class DPCraneVectorEnv(VectorEnv):
             t = self._substep * dt
             if input_fn is not None:
                 self._integrating = active  # for controller loops that record per instance
-                seen = physics.stack_components(state) if sensor is None else measured.copy()
+                seen = state.T if sensor is None else measured.copy()  # state is never mutated
                 command = self._checked_input(input_fn(seen, t), t, active)
             # u_rec holds each instance's last applied input: the rate limit's reference.
             u = actuator.rate_limited(command, u_rec, max_change)
@@ -538,8 +539,10 @@ class DPCraneVectorEnv(VectorEnv):
             d = np.ascontiguousarray(unmatched.T)
             if table is not None:
                 matched = table.stage_values(self._substep, t)
-            new = self._rk4(state, u, dt, t, matched, (d[0], d[1], d[2]), pf)
-            finite = (np.abs(np.stack(new)) < BLOW_UP).all(axis=0)  # False for NaN too
+            new = self._rk4.step_array(state, u, dt, t, matched, d, pf)
+            all_finite = np.abs(new).max() < BLOW_UP  # False for NaN too
+            if not all_finite:
+                finite = (np.abs(new) < BLOW_UP).all(axis=0)
             if everyone:
                 u_rec, d_rec = u, unmatched
                 w_rec = w_rec if pf is None else pf
@@ -547,18 +550,20 @@ class DPCraneVectorEnv(VectorEnv):
                 u_rec = np.where(active, u, u_rec)
                 d_rec = np.where(active[:, None], unmatched, d_rec)
                 w_rec = w_rec if pf is None else np.where(active, pf, w_rec)
-            if everyone and finite.all():
+            if everyone and all_finite:
                 state = new
                 self._substep += 1
             else:
+                if all_finite:
+                    finite = np.ones(self.num_envs, dtype=bool)
                 diverged |= active & ~finite
                 active &= finite
-                state = tuple(np.where(active, s_new, s) for s_new, s in zip(new, state))
+                state = np.where(active, new, state)
                 self._substep += active
             if sensor is not None:  # instances that did not step keep their last reading
-                reading = sensor.measure(physics.stack_components(state))
+                reading = sensor.measure(np.ascontiguousarray(state.T))
                 measured = np.where(active[:, None], reading, measured)
-        self._state = physics.stack_components(state)
+        self._state = np.ascontiguousarray(state.T)
         self._measured = self._state.copy() if sensor is None else measured
         self._record_inputs(u_rec, d_rec, w_rec)
         return diverged
@@ -567,6 +572,8 @@ class DPCraneVectorEnv(VectorEnv):
         u = np.asarray(u, dtype=np.float64)
         if u.shape != (self.num_envs,):
             raise ValueError(f"input_fn must return shape ({self.num_envs},), got {u.shape}")
+        if math.isfinite(u.sum()):  # all finite (an overflowing sum takes the exact check)
+            return self.actuator.saturate(u)
         bad = active & ~np.isfinite(u)
         if bad.any():
             idx = np.flatnonzero(bad).tolist()
@@ -633,7 +640,8 @@ class DPCraneVectorEnv(VectorEnv):
             self.nominal_params,
             self.force_scale,
         )
-        return np.clip(obs.astype(np.float32), -self._obs_high, self._obs_high)
+        high = self._obs_high
+        return np.minimum(np.maximum(obs.astype(np.float32), -high), high)  # np.clip, faster
 
     def _rewards(self) -> np.ndarray:
         e_x = self._state[:, 0] - self.reference_state()[:, 0]
@@ -645,11 +653,12 @@ class DPCraneVectorEnv(VectorEnv):
     def _infos(self, mask, terminated, reasons) -> dict[str, Any]:
         """Vector info dict (Gymnasium's ``_add_info`` layout) for the instances in ``mask``."""
         m = mask.copy
+        hidden = None if mask.all() else ~mask
 
         def masked(values):
             values = np.array(values, dtype=np.float64)
-            if not mask.all():
-                values[~mask] = 0.0
+            if hidden is not None:
+                values[hidden] = 0.0
             return values
 
         info = {

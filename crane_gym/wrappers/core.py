@@ -64,7 +64,8 @@ def internal_features(xi, w, baseline_force, force_scale) -> np.ndarray:
         axis=-1,
     )
     bounds = INTERNAL_BOUNDS.astype(np.float64)
-    return np.clip(np.nan_to_num(out, nan=0.0), -bounds, bounds)
+    out[np.isnan(out)] = 0.0  # np.nan_to_num(nan=0.0) then np.clip, minus their wrappers
+    return np.minimum(np.maximum(out, -bounds), bounds)
 
 
 def residual_force(actions, max_residual) -> np.ndarray:
