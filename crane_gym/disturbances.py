@@ -106,10 +106,14 @@ class _GridProcess:
             self._cell[stale] = cell[stale]
         return self._value.copy()  # callers may keep it; our buffer changes
 
+    def cell_of(self, t: float) -> int:
+        """The grid cell of time ``t``: the value is constant within a cell."""
+        return math.floor(t / self.period + 1e-9)
+
     def _scalar_values(self, t: float) -> np.ndarray:
         """``_values`` for one instance at a float time: the same cell arithmetic
         without the array round trip (the scalar env's hot path)."""
-        cell = math.floor(t / self.period + 1e-9)
+        cell = self.cell_of(t)
         last = int(self._cell[0])
         if cell != last:
             self._value[0] = self._advance(0, self._value[0], max(cell - last, 1))
@@ -204,6 +208,9 @@ class NoUnmatchedDisturbance:
 
     def sample(self, t) -> np.ndarray:
         return np.zeros((np.size(t), 3))
+
+    def cell_of(self, t: float) -> int:
+        return 0  # constant
 
     def __repr__(self) -> str:
         return "NoUnmatchedDisturbance()"

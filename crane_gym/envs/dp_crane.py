@@ -151,6 +151,16 @@ def observation_bounds(rail_limits, params: CraneParams) -> np.ndarray:
     )
 
 
+_CELL_CONSTANT_SAMPLES = (UniformUnmatchedDisturbance.sample, NoUnmatchedDisturbance.sample)
+
+
+def _finite_state(components) -> bool:
+    """Every component finite and below :data:`BLOW_UP` in magnitude."""
+    if sum(map(abs, components)) < BLOW_UP:  # NaN/inf fail it; the exact test below
+        return True
+    return all(abs(s) < BLOW_UP for s in components)  # False for NaN too
+
+
 def _rk4_or_none(c, state, u, dt, t, matched, unmatched, payload_force=None):
     """One float-path RK4 step, or ``None`` when a stage overflows: ``math.cos(inf)``
     raises where numpy would return NaN, and that is divergence, not a user error."""
@@ -394,6 +404,7 @@ class DPCraneEnv(gym.Env):
         self._plant_info = self._plant_dict(self.params)
         self._last_wind = 0.0
         self._substep = 0
+        self._unmatched_cache = (None, ())  # (disturbance, grid cell) -> held floats
         self._last_force = 0.0
         self._last_input = 0.0
         self._last_friction = 0.0
@@ -497,6 +508,7 @@ class DPCraneEnv(gym.Env):
         self._substep = 0
         self._last_force = self._last_input = self._last_friction = 0.0
         self.unmatched_disturbance.reset([unmatched_rng])
+        self._unmatched_cache = (None, ())
         self._last_matched = float(self.matched_disturbance.force(0.0))
         self._last_unmatched = np.zeros(3)
         self._last_wind = 0.0
@@ -605,13 +617,13 @@ class DPCraneEnv(gym.Env):
                     raise ValueError(f"input_fn returned a non-finite input {command} at t={t}")
                 command = actuator.saturate(command)
             u = command if max_change is None else actuator.rate_limited(command, u, max_change)
-            unmatched = tuple(self.unmatched_disturbance.sample(t)[0].tolist())
+            unmatched = self._unmatched_at(t)
             if wind is None:
                 new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
             else:  # the gust force is held over the substep, like the unmatched draw
                 wind_force = float(wind.sample(t)[0])
                 new = _rk4_or_none(c, state, u, dt, t, matched, unmatched, wind_force)
-            if new is None or not all(abs(s) < BLOW_UP for s in new):  # False for NaN too
+            if new is None or not _finite_state(new):
                 diverged = True  # keep the last finite state
                 break
             state = new
@@ -622,6 +634,16 @@ class DPCraneEnv(gym.Env):
         self._measured = self._state if sensor is None else measured
         self._record_inputs(u, unmatched, wind_force)
         return diverged
+
+    def _unmatched_at(self, t: float) -> tuple:
+        """The held unmatched accelerations as floats: one ``sample`` per grid cell for
+        the library's own disturbances (constant within a cell), else every substep."""
+        disturbance = self.unmatched_disturbance
+        own = type(disturbance).sample in _CELL_CONSTANT_SAMPLES
+        key = (disturbance, disturbance.cell_of(t)) if own else None
+        if key is None or key != self._unmatched_cache[0]:
+            self._unmatched_cache = (key, tuple(disturbance.sample(t)[0].tolist()))
+        return self._unmatched_cache[1]
 
     def _record_inputs(self, u, unmatched, wind_force=0.0) -> None:
         """Input-side signals at the end of the period, for ``info``."""
