@@ -11,7 +11,8 @@ or any mix::
 
 Every policy runs episode ``k`` of a scenario with seed ``seed_start + k`` on an env
 made with ``scenario=name``: the same start, plant, gusts, sensor noise and
-disturbance stream, all drawn from ``env.np_random`` seeded by ``reset(seed=...)``
+disturbance stream, all drawn from ``env.np_random`` (and the streams spawned from it)
+seeded by ``reset(seed=...)``
 (:mod:`agents.scenarios`). Each policy runs on the env
 configuration it needs (baselines on ``DPCrane-v0`` with ``control_period=0.001``,
 agents on the env they were trained on) but every record is taken at the 1 kHz

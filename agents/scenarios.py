@@ -1,9 +1,9 @@
 """Scenarios for training and benchmarking: the registry of :mod:`crane_gym.scenarios`.
 
 The benchmark runs scenario ``name`` by making every policy's env with
-``scenario=name``. The env then draws the start, the plant, the gusts and the
-sensor noise from ``env.np_random``, in a fixed order, and the unmatched
-disturbance as time advances. A seed therefore gives every policy the same episode
+``scenario=name``. The env then draws the start from ``env.np_random`` and the
+plant, the gusts, the sensor noise and the unmatched disturbance from child
+streams spawned from it, in a fixed order. A seed therefore gives every policy the same episode
 (common random numbers), whatever env type the policy needs.
 
 Seed ranges are kept apart, so nothing is evaluated on the seeds it was trained on:

@@ -148,6 +148,11 @@ class SlidingModeController:
             self._set_gain(name, np.full(n, float(getattr(self.params, name))))
         self._gains_changed()
 
+    @property
+    def model(self) -> straight_line.BatchedFunction:
+        """The nominal model ``(Gamma B(X), Gamma f(X))`` of ``(v, th, wh, tp, wp)``."""
+        return self._model
+
     # Episode state ------------------------------------------------------
     def reset(self, state, reference, mask=None) -> None:
         """Start episodes: ``e(0) = state - reference``; zero the surface integral,

@@ -30,7 +30,7 @@ import numpy as np
 from tqdm import tqdm
 
 import crane_gym
-from crane_gym import TABLE2, physics
+from crane_gym import TABLE2, physics, straight_line
 from crane_gym.disturbances import PaperMatchedDisturbance
 
 COMMAND = "python -m benchmarks.throughput"
@@ -223,6 +223,67 @@ def rss_mib() -> float:
     return pages * resource.getpagesize() / 2**20
 
 
+# Kernels ------------------------------------------------------------------------------
+@dataclass
+class KernelCost:
+    name: str
+    traced_us: float  # one call over the whole batch
+    generic_us: float | None  # the same computation by the generic physics code
+
+
+def kernel_runners(n: int) -> list[tuple[str, Callable[[], object], Callable[[], object] | None]]:
+    """``(name, traced call, generic call)`` on one batch of ``n`` cranes near rest."""
+    from baselines import make_controller
+
+    rng = np.random.default_rng(0)
+    state = rng.uniform(-0.02, 0.02, (6, n))
+    u, t = np.full(n, 10.0), np.zeros(n)
+    d = rng.uniform(-0.1, 0.1, (3, n))
+    matched = PaperMatchedDisturbance().force
+    c = physics.coefficients(TABLE2)
+    stepper = straight_line.BatchedRK4(c, n)
+    controller = make_controller("nsstc", num_envs=n)
+    reference = np.zeros((n, 6))
+    reference[:, 0] = 1.0
+    controller.reset(state.T, reference)
+    model, components = controller.model, tuple(state[1:])
+    return [
+        (
+            "RK4 substep (`BatchedRK4.step_array`)",
+            lambda: stepper.step_array(state, u, 0.001, t, matched, d),
+            lambda: physics.rk4_step(np, c, tuple(state), u, 0.001, t, matched, tuple(d)),
+        ),
+        (
+            "controller model, Gamma B(X) and Gamma f(X) (`BatchedFunction`)",
+            lambda: model(*components),
+            lambda: model.fn(np, model.coefs, *components),
+        ),
+        (
+            "NSSTC control step (`NSSTC.compute`, model included)",
+            lambda: controller.compute(state.T, reference),
+            None,
+        ),
+    ]
+
+
+def measure_kernels(sizes: Sizes, n: int) -> list[KernelCost]:
+    """Microseconds per call, best of ``sizes.rounds`` interleaved rounds."""
+    plans = kernel_runners(n)
+    best: dict[tuple[int, int], float] = {}
+    for _ in range(sizes.rounds):
+        for i, (_, *calls) in enumerate(plans):
+            for j, call in enumerate(calls):
+                if call is None:
+                    continue
+                calls_done, start = 0, time.perf_counter()
+                while (elapsed := time.perf_counter() - start) < sizes.block_seconds / 4:
+                    call()
+                    calls_done += 1
+                us = 1e6 * elapsed / max(calls_done, 1)
+                best[i, j] = min(best.get((i, j), math.inf), us)
+    return [KernelCost(name, best[i, 0], best.get((i, 1))) for i, (name, *_) in enumerate(plans)]
+
+
 def measure_memory(sizes: Sizes) -> dict[str, float]:
     """Vector env over ``memory_steps x memory_envs`` instance-steps, random actions with
     terminations and autoresets; RSS and tracemalloc at a tenth of the way and at the end."""
@@ -288,8 +349,9 @@ def run(sizes: Sizes, with_ppo: bool = True, with_memory: bool = True):
     if with_ppo:
         for use_adapter, name in ((False, PPO_DUMMY), (True, PPO_ADAPTER)):
             rows.append(Row(name, measure_ppo(use_adapter, sizes), "end to end"))
+    kernels = measure_kernels(sizes, VECTOR_SIZES[-1])
     memory = measure_memory(sizes) if with_memory else None
-    return rows, memory
+    return rows, kernels, memory
 
 
 NAIVE = "naive reference (per-instance loop, np.linalg.solve)"
@@ -325,31 +387,48 @@ def ratios(rows: list[Row]) -> list[tuple[str, float, float | None]]:
     return out
 
 
-def where_time_goes(rows: list[Row]) -> list[str]:
-    """Generated sentences on per-substep costs (no number typed by hand)."""
+def where_time_goes(rows: list[Row], kernels: list[KernelCost]) -> list[str]:
+    """Generated sentences and a table on per-substep costs (no number typed by hand)."""
     by = {r.name: r.substeps_per_s for r in rows}
     n = VECTOR_SIZES[-1]
     plain, nsstc = by[vector_name(n, False)], by[vector_name(n, True)]
     per_plain, per_nsstc = 1e6 / plain, 1e6 / nsstc  # microseconds per instance-substep
     small = by[vector_name(VECTOR_SIZES[0], False)]
-    return [
+    batch_us = n * per_nsstc
+    rk4, _, control = (k.traced_us for k in kernels)
+    lines = [
         f"At N={n} one instance-substep costs {per_plain:.2f} us without a controller and "
-        f"{per_nsstc:.2f} us with NSSTC, so the batched controller takes "
-        f"{100 * (1 - per_plain / per_nsstc):.0f}% of that row. Both are NumPy calls over "
-        "(N,) arrays, so their cost per call is paid once per substep for all instances: "
-        f"at N={VECTOR_SIZES[0]} a substep costs {1e6 / small:.0f} us, almost all of it that "
-        f"per-call overhead, and N={n} amortises it. The naive reference spends "
-        f"{1e6 / by[NAIVE]:.0f} us per substep, the scalar env {1e6 / by[SCALAR]:.1f} us "
-        "(straight-line RK4 traced from `physics.py`, bit for bit, see "
+        f"{per_nsstc:.2f} us with NSSTC. Every cost is NumPy calls over (N,) arrays, paid "
+        f"once per substep for all instances: at N={VECTOR_SIZES[0]} a substep costs "
+        f"{1e6 / small:.0f} us, almost all of it per-call overhead, which N={n} amortises. "
+        f"The naive reference spends {1e6 / by[NAIVE]:.0f} us per substep, the scalar env "
+        f"{1e6 / by[SCALAR]:.1f} us (straight-line RK4 traced from `physics.py`, see "
         "`crane_gym/straight_line.py`).",
+        "",
+        f"The pieces of one substep of the N={n} NSSTC row ({batch_us:.0f} us for the whole "
+        f"batch), timed alone in the same run: the RK4 substep {rk4:.0f} us "
+        f"({100 * rk4 / batch_us:.0f}%), the controller step {control:.0f} us "
+        f"({100 * control / batch_us:.0f}%); the rest "
+        f"({100 * max(batch_us - rk4 - control, 0.0) / batch_us:.0f}%) is the disturbances, "
+        "the input and finiteness checks and, once per env step, the observation, reward "
+        "and info. The traced kernels against the same computation written generically "
+        "in `physics.py` (one NumPy call per operation, fresh temporaries):",
+        "",
+        f"| kernel, N={n} | traced [us/call] | generic [us/call] | speed-up |",
+        "|---|---:|---:|---:|",
     ]
+    for k in kernels:
+        generic = "-" if k.generic_us is None else f"{k.generic_us:.0f}"
+        ratio = "-" if k.generic_us is None else f"{k.generic_us / k.traced_us:.2f}"
+        lines.append(f"| {k.name} | {k.traced_us:.0f} | {generic} | {ratio} |")
+    return lines
 
 
 def fmt_rate(x: float) -> str:
     return f"{x:,.0f}"
 
 
-def render_markdown(rows, memory, checks, meta) -> str:
+def render_markdown(rows, kernels, memory, checks, meta) -> str:
     lines = [
         "# Performance",
         "",
@@ -401,7 +480,7 @@ def render_markdown(rows, memory, checks, meta) -> str:
         "",
         "## Where the time goes",
         "",
-        *where_time_goes(rows),
+        *where_time_goes(rows, kernels),
     ]
     if memory is not None:
         lines += [
@@ -423,7 +502,7 @@ def render_markdown(rows, memory, checks, meta) -> str:
     return "\n".join(lines) + "\n"
 
 
-def print_table(rows, checks, memory) -> None:
+def print_table(rows, checks, kernels, memory) -> None:
     width = max(len(r.name) for r in rows)
     print(f"\n{'configuration':<{width}}  {'substeps/s':>14}  {'env steps/s':>12}")
     for r in rows:
@@ -436,6 +515,10 @@ def print_table(rows, checks, memory) -> None:
         verdict = "met" if target is not None and value >= target else "NOT met"
         mark = "" if target is None else f" (target {target:g}: {verdict})"
         print(f"  {name:<48} {value:,.2f}{mark}")
+    print(f"\nkernels at N={VECTOR_SIZES[-1]} [us/call]: traced (generic)")
+    for k in kernels:
+        generic = "" if k.generic_us is None else f" ({k.generic_us:.0f})"
+        print(f"  {k.name:<64} {k.traced_us:.0f}{generic}")
     if memory is not None:
         print(
             f"\nmemory over {memory['instance_steps']:,} instance-steps: RSS "
@@ -459,9 +542,9 @@ def main(argv=None) -> int:
     sizes = QUICK if args.quick else Sizes()
     output = args.output if args.output is not None else (None if args.quick else DEFAULT_OUTPUT)
     load_start = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    rows, memory = run(sizes, with_ppo=not args.no_ppo, with_memory=not args.no_memory)
+    rows, kernels, memory = run(sizes, with_ppo=not args.no_ppo, with_memory=not args.no_memory)
     checks = ratios(rows)
-    print_table(rows, checks, memory)
+    print_table(rows, checks, kernels, memory)
     meta = {
         "mode": "quick" if args.quick else "full",
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -475,7 +558,7 @@ def main(argv=None) -> int:
     }
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
-        output.write_text(render_markdown(rows, memory, checks, meta))
+        output.write_text(render_markdown(rows, kernels, memory, checks, meta))
         print(f"\nwrote {output}")
     return 0
 

@@ -137,7 +137,7 @@ class UniformUnmatchedDisturbance(_GridProcess):
     def __init__(self, amplitude: float = 0.1, period: float = 0.01, block: int = 64):
         validate_positive("UniformUnmatchedDisturbance", "amplitude", amplitude, allow_zero=True)
         validate_positive("UniformUnmatchedDisturbance", "period", period)
-        if int(block) != block or block < 1:
+        if isinstance(block, bool) or not isinstance(block, (int, np.integer)) or block < 1:
             raise ValueError(
                 f"UniformUnmatchedDisturbance.block must be an integer >= 1, got {block!r}"
             )

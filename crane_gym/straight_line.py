@@ -1,21 +1,33 @@
-"""Straight-line float code for one RK4 substep, generated from :mod:`crane_gym.physics`.
+"""Straight-line code generated from :mod:`crane_gym.physics`, for floats and batches.
 
-The scalar env's cost is Python overhead, not arithmetic: ``physics.rk4_step`` on
+Both simulators' cost is Python overhead, not arithmetic: ``physics.rk4_step`` on
 floats spends much of its time in function calls, tuple building and attribute
-look-ups. This module *traces* ``physics.rk4_step`` once (running it on symbolic
-values that record every ``+ - * /`` and ``sin``/``cos``/``tanh``), then compiles
-the recorded operations as one flat function. The operations and their order are
-exactly those of ``physics.py``, so the result is bit-for-bit the reference
-(``tests/test_vector.py`` pins it), and ``physics.py`` stays the one place the
-model is written.
+look-ups, and on ``(N,)`` arrays in NumPy's per-call overhead and temporaries. This
+module *traces* the physics once (running it on symbolic values that record every
+``+ - * /`` and ``sin``/``cos``/``tanh``) and compiles the recorded operations:
+
+* :func:`rk4_step`: one flat float function per plant, the scalar env's substep;
+* :class:`BatchedRK4`: the accelerations of ``physics.derivatives`` as NumPy ufunc
+  calls into buffers it owns, and the RK4 combinations on ``(6, N)`` arrays, one
+  call per stage for all six components (the vector env's substep);
+* :class:`BatchedFunction`: any function written over ``xp`` the same way (the
+  batched controllers trace their nominal model, ``physics.control_affine``, so).
+
+While tracing, operations on constants only are computed by Python (the same IEEE
+operation), and ``1.0 * x``, ``0.0 * x``, ``x + 0.0`` and the like are simplified.
+The remaining operations and their order are those of ``physics.py``, so for finite
+inputs the results equal the reference's, up to the sign of an exact zero
+(``tests/test_vector.py`` compares them with ``==``), and ``physics.py`` stays the
+one place the model is written.
 
 The generated code is compiled with ``exec``, the plant coefficients baked in as
-constants (``repr`` of a float round-trips exactly). The source also compiles with
-numba, but that did not double the scalar env's end-to-end throughput, the bar for
-shipping a compiled backend, so there is none.
+constants (``repr`` of a float round-trips exactly; the batched kernels bind them to
+0-d arrays, which NumPy takes without converting a Python float per call). The
+float source also compiles with numba, but that did not double the scalar env's
+end-to-end throughput, the bar for shipping a compiled backend, so there is none.
 
-If ``physics.py`` ever branches on a state value, tracing fails and
-:func:`rk4_step` falls back to ``physics.rk4_step`` (the pin test then fails loudly).
+If ``physics.py`` ever branches on a state value, tracing fails and the callers fall
+back to ``physics`` itself (the pin tests then fail loudly).
 """
 
 from __future__ import annotations
@@ -384,9 +396,9 @@ class _BufferedKernel:
 
 
 class BatchedFunction(_BufferedKernel):
-    """``fn(numpy, c, *components)`` for ``(N,)`` components, bit for bit, as buffered
-    straight-line ufunc calls traced from ``fn`` (which must be written generically
-    over ``xp`` like :mod:`crane_gym.physics` and return a tuple).
+    """``fn(numpy, c, *components)`` for ``(N,)`` components, as buffered straight-line
+    ufunc calls traced from ``fn`` (equal values, see the module docs); ``fn`` must be
+    written generically over ``xp`` like :mod:`crane_gym.physics` and return a tuple.
 
     ``key`` names ``fn`` together with any constants it closes over (it is the cache
     key of the compiled kernel). The batched controllers evaluate their nominal
@@ -418,7 +430,8 @@ def _stage_function(values: tuple) -> Callable:
 
 
 class BatchedRK4(_BufferedKernel):
-    """``physics.rk4_step(numpy, c, ...)`` for ``(N,)`` components, bit for bit.
+    """``physics.rk4_step(numpy, c, ...)`` for ``(N,)`` components (equal values, see
+    the module docs).
 
     The accelerations of each stage are the traced :func:`acceleration_source` as
     buffered ufunc calls, written into rows of ``(6, N)`` stage-derivative arrays;

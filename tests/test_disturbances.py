@@ -35,12 +35,14 @@ def sample_on_grid(disturbance, times, n=1):
     return np.array([disturbance.sample(np.full(n, t)).copy() for t in times])
 
 
-def test_unmatched_cell_k_is_the_kth_draw_of_the_generator():
-    """Cell ``floor(t / period)`` holds draw number ``k``, whatever the sampling times."""
+@pytest.mark.parametrize("block", [1, 7, 64])
+def test_unmatched_cell_k_is_the_kth_draw_of_the_generator(block):
+    """Cell ``floor(t / period)`` holds draw number ``k``, whatever the sampling times
+    and however far ahead the generator is read."""
     amplitude, period, seed, cells = 0.1, 0.01, 42, 100
     expected = np.random.default_rng(seed).uniform(-amplitude, amplitude, size=(cells, 3))
-    for dt in (0.001, 0.0005, 0.01, 0.03):  # finer, equal and coarser than the grid
-        d = UniformUnmatchedDisturbance(amplitude, period)
+    for dt in (0.001, 0.0005, 0.01, 0.03, 0.09):  # finer, equal and coarser than the grid
+        d = UniformUnmatchedDisturbance(amplitude, period, block=block)
         d.reset([np.random.default_rng(seed)])
         steps = np.arange(int(round(cells * period / dt)))
         times = steps * dt  # built from integer substeps, as the env does
@@ -106,6 +108,9 @@ def test_unmatched_batch_instances_are_independent_and_partially_resettable():
         ({"period": 0.0}, "period"),
         ({"period": float("inf")}, "period"),
         ({"period": "fast"}, "period"),
+        ({"block": 0}, "block"),
+        ({"block": 2.5}, "block"),
+        ({"block": "many"}, "block"),
     ],
 )
 def test_unmatched_rejects_bad_parameters_naming_the_field(kwargs, field):

@@ -2,7 +2,7 @@
 
 The scalar :class:`~crane_gym.envs.dp_crane.DPCraneEnv` and this class share every
 piece: the EOM (:mod:`crane_gym.physics` with ``xp=numpy`` on ``(N,)`` components, run
-as :class:`~crane_gym.straight_line.BatchedRK4`, its bit-for-bit straight-line form),
+as :class:`~crane_gym.straight_line.BatchedRK4`, its traced form, pinned equal),
 :func:`~crane_gym.envs.dp_crane.build_observation`, the reward function, the
 :class:`~crane_gym.constraints.ConstraintMonitor`, the
 :class:`~crane_gym.actuator.Actuator` and the (already batched) disturbance objects.
