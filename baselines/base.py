@@ -229,7 +229,7 @@ class SlidingModeController:
         """
         state, reference = self._check_arrays(state, reference)
         e = state - reference
-        x, v, th, wh, tp, wp = physics.state_components(state)
+        x, v, th, wh, tp, wp = state.T  # the six components (physics.state_components)
         gamma_b, gamma_f = self._model(v, th, wh, tp, wp)
         Gm = self.Gamma
         floor = self.surface.min_gamma_b

@@ -28,13 +28,24 @@ class ConstraintMonitor:
     def reasons(self, state: np.ndarray, diverged: np.ndarray | None = None) -> np.ndarray:
         """Reason per instance for an ``(N, 6)`` state: ``""`` when within limits."""
         state = np.atleast_2d(state)
-        out = np.full(state.shape[0], "", dtype=object)
         x, th, tp = state[:, 0], state[:, 2], state[:, 4]
         lo, hi = self.rail_limits
-        out[(x < lo) | (x > hi)] = "rail_limit"
-        out[(np.abs(th) >= self.sway_limit) | (np.abs(tp) >= self.sway_limit)] = "sway_limit"
+        rail = (x < lo) | (x > hi)
+        sway = (np.abs(th) >= self.sway_limit) | (np.abs(tp) >= self.sway_limit)
         bad = ~np.isfinite(state).all(axis=1)
         if diverged is not None:
             bad |= np.asarray(diverged, dtype=bool)
-        out[bad] = "non_finite_state"
+        out = self._no_reasons(state.shape[0])
+        if rail.any() or sway.any() or bad.any():
+            out[rail] = "rail_limit"
+            out[sway] = "sway_limit"
+            out[bad] = "non_finite_state"
         return out
+
+    def _no_reasons(self, n: int) -> np.ndarray:
+        """A fresh ``(n,)`` object array of ``""`` (copied from a template: object arrays
+        are slow to build)."""
+        template = getattr(self, "_empty", None)
+        if template is None or template.shape[0] != n:
+            template = self._empty = np.full(n, "", dtype=object)
+        return template.copy()

@@ -134,7 +134,7 @@ class UniformUnmatchedDisturbance(_GridProcess):
     one generator call per instance and cell is what a batch of cranes pays for.
     """
 
-    def __init__(self, amplitude: float = 0.1, period: float = 0.01, block: int = 64):
+    def __init__(self, amplitude: float = 0.1, period: float = 0.01, block: int = 128):
         validate_positive("UniformUnmatchedDisturbance", "amplitude", amplitude, allow_zero=True)
         validate_positive("UniformUnmatchedDisturbance", "period", period)
         if isinstance(block, bool) or not isinstance(block, (int, np.integer)) or block < 1:
@@ -176,14 +176,19 @@ class UniformUnmatchedDisturbance(_GridProcess):
         return out
 
     def _refill(self, i: int, cells: int) -> np.ndarray:
-        """Consume ``cells`` rows of instance ``i``, reading ``block`` rows further ahead;
-        the stream stays the one that a draw of ``(cells, 3)`` per call gives."""
-        rest = self._ahead[i, self._used[i] :]
-        fresh = self._rngs[i].random((cells - len(rest) + self.block, 3))
-        rows = np.concatenate([rest, fresh])
-        self._ahead[i] = rows[cells:]
-        self._used[i] = 0
-        return rows[cells - 1]
+        """Consume ``cells`` rows of instance ``i``, reading ahead to a full buffer; the
+        stream stays the one that a draw of ``(cells, 3)`` per call gives."""
+        ahead, used = self._ahead[i], int(self._used[i])
+        if cells > self.block:  # a jump longer than the buffer: draw it in one go
+            rest = ahead[used:]
+            rows = np.concatenate([rest, self._rngs[i].random((cells - len(rest), 3))])
+            self._used[i] = self.block  # empty
+            return rows[cells - 1]
+        kept = self.block - used
+        ahead[:kept] = ahead[used:]  # the unconsumed rows first, then fresh ones after
+        self._rngs[i].random(out=ahead[kept:])
+        self._used[i] = cells
+        return ahead[cells - 1]
 
     def _finish(self, rows):
         a = self.amplitude

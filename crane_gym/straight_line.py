@@ -286,9 +286,10 @@ _UFUNCS = {"+": "add", "-": "subtract", "*": "multiply", "/": "divide"}
 
 
 def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
-    """Traced source rewritten as ``ufunc(a, b, out=B[k])`` calls, buffers reused once
-    their value is dead, and the number of buffers. The outputs get fresh arrays, or
-    with ``into_outputs`` are written into the arrays of an extra argument ``O``."""
+    """Traced source rewritten as ``ufunc(a, b, B[k])`` calls (``B[k]`` is ``out``),
+    buffers reused once their value is dead, and the number of buffers. The outputs
+    get fresh arrays, or with ``into_outputs`` are written into the arrays of an extra
+    argument ``O``."""
     head, *body, ret = src.splitlines()
     returned = re.findall(r"\b\w+\b", ret)[1:]
     outputs = {name: k for k, name in enumerate(returned)}
@@ -317,7 +318,7 @@ def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
             if last_use[name] == i and name in slot:
                 free.append(slot.pop(name))
         if target in outputs:
-            into = f", out=O[{outputs[target]}]" if into_outputs else ""
+            into = f", O[{outputs[target]}]" if into_outputs else ""
             lines.append(f"{target} = {call}{into})")
             continue
         if free:
@@ -325,7 +326,7 @@ def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
         else:
             k, n_slots = n_slots, n_slots + 1
         slot[target] = k
-        lines.append(f"{target} = {call}, out=B[{k}])")
+        lines.append(f"{target} = {call}, B[{k}])")  # out= as a positional: faster
     head = head.replace("):", ", B, O):" if into_outputs else ", B):")
     return head + "\n" + "".join(
         f"    {line}\n" for line in lines

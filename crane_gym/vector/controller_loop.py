@@ -163,8 +163,13 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             **{name: getattr(c, name) for name in c.TUNABLES},
             **self._extra_info(),
         }
-        controller = {"name": np.where(mask, c.NAME, None).astype(object), "_name": mask.copy()}
         hidden = None if mask.all() else ~mask
+        if getattr(self, "_names", (None,))[0] != c.NAME:  # object arrays are slow to build
+            self._names = (c.NAME, np.full(self.num_envs, c.NAME, dtype=object))
+        names = self._names[1].copy()
+        if hidden is not None:
+            names[hidden] = None
+        controller = {"name": names, "_name": mask.copy()}
         for key, value in values.items():
             value = np.array(value, dtype=np.float64)
             if hidden is not None:

@@ -92,7 +92,7 @@ class MatchedForceTable:
     def stage_values(self, substep: np.ndarray, t: np.ndarray) -> tuple:
         """``(d(t), d(t + dt/2), d(t + dt))`` for instances at ``substep`` (times ``t``)."""
         if substep.max() < self.size:
-            return tuple(v[substep] for v in self._values)
+            return tuple(v.take(substep) for v in self._values)
         dt = self.dt
         return (self.force(t), self.force(t + 0.5 * dt), self.force(t + dt))
 
