@@ -37,6 +37,8 @@ COMMAND = "python -m benchmarks.throughput"
 DEFAULT_OUTPUT = Path(__file__).resolve().parents[1] / "docs" / "PERFORMANCE.md"
 SUBSTEPS_PER_STEP = 10
 VECTOR_SIZES = (1, 16, 256, 1024)
+#: Fractions of the memory run at which RSS and tracemalloc are read.
+MEMORY_CHECKPOINTS = (0.1, 0.4, 0.7, 1.0)
 #: Targets of issue 5 (checked as ratios of this run where they are ratios).
 TARGET_VECTOR_NSSTC_RATE = 1e6
 TARGET_VS_NAIVE = 100.0
@@ -47,7 +49,7 @@ TARGET_SCALAR_STEPS = 5000.0
 @dataclass
 class Sizes:
     block_seconds: float = 0.5
-    rounds: int = 4
+    rounds: int = 8
     naive_instances: int = 16
     ppo_steps: int = 64  # rollout length per env
     ppo_iterations: int = 3
@@ -295,23 +297,25 @@ def measure_memory(sizes: Sizes) -> dict[str, float]:
     )
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    warm = max(1, sizes.memory_steps // 10)
+    marks = sorted({max(1, round(f * sizes.memory_steps)) for f in MEMORY_CHECKPOINTS})
     tracemalloc.start()
-    rss, traced = {}, {}
+    checkpoints = []
     for step in range(sizes.memory_steps):
         env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-        if step + 1 in (warm, sizes.memory_steps):
-            rss[step + 1] = rss_mib()
-            traced[step + 1] = tracemalloc.get_traced_memory()[0] / 2**20
+        if step + 1 in marks:
+            traced = tracemalloc.get_traced_memory()[0] / 2**20
+            checkpoints.append((step + 1, rss_mib(), traced))
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     env.close()
     return {
         "instance_steps": sizes.memory_steps * sizes.memory_envs,
-        "rss_start": rss[warm],
-        "rss_end": rss[sizes.memory_steps],
-        "traced_start": traced[warm],
-        "traced_end": traced[sizes.memory_steps],
+        "envs": sizes.memory_envs,
+        "checkpoints": checkpoints,
+        "rss_start": checkpoints[0][1],
+        "rss_end": checkpoints[-1][1],
+        "traced_start": checkpoints[0][2],
+        "traced_end": checkpoints[-1][2],
         "traced_peak": peak,
     }
 
@@ -488,18 +492,30 @@ def render_markdown(rows, kernels, memory, checks, meta) -> str:
             "## Memory",
             "",
             f"The vector env ran {memory['instance_steps']:,} instance-steps (random actions, "
-            "0.5 s episodes, so many autoresets). Memory after the first tenth and at the end:",
+            "0.5 s episodes, so many autoresets). Memory at steps of the run (RSS is the "
+            "whole process's, everything loaded before included):",
             "",
-            "| measure | after the first tenth | at the end | growth |",
-            "|---|---:|---:|---:|",
-            f"| RSS [MiB] | {memory['rss_start']:.1f} | {memory['rss_end']:.1f} | "
-            f"{memory['rss_end'] - memory['rss_start']:+.2f} |",
-            f"| tracemalloc current [MiB] | {memory['traced_start']:.2f} | "
-            f"{memory['traced_end']:.2f} | {memory['traced_end'] - memory['traced_start']:+.3f} |",
+            *_memory_table(memory),
             "",
-            f"tracemalloc peak: {memory['traced_peak']:.2f} MiB.",
+            f"tracemalloc peak: {memory['traced_peak']:.2f} MiB. From step "
+            f"{memory['checkpoints'][1][0]:,} to the end RSS changed by "
+            f"{memory['checkpoints'][-1][1] - memory['checkpoints'][1][1]:+.2f} MiB and "
+            f"tracemalloc by {memory['checkpoints'][-1][2] - memory['checkpoints'][1][2]:+.3f} "
+            "MiB; what grows before that is warm-up (allocator pools, first autoresets).",
         ]
     return "\n".join(lines) + "\n"
+
+
+def _memory_table(memory) -> list[str]:
+    steps = [f"step {k:,}" for k, _, _ in memory["checkpoints"]]
+    rss = [f"{r:.1f}" for _, r, _ in memory["checkpoints"]]
+    traced = [f"{t:.2f}" for _, _, t in memory["checkpoints"]]
+    return [
+        f"| measure ({memory['envs']} envs) | " + " | ".join(steps) + " |",
+        "|---|" + "---:|" * len(steps),
+        "| RSS [MiB] | " + " | ".join(rss) + " |",
+        "| tracemalloc current [MiB] | " + " | ".join(traced) + " |",
+    ]
 
 
 def print_table(rows, checks, kernels, memory) -> None:

@@ -47,7 +47,13 @@ from gymnasium.vector.utils import batch_space
 
 from .. import physics, straight_line
 from ..disturbances import NoMatchedDisturbance, PaperMatchedDisturbance
-from ..envs.dp_crane import BLOW_UP, DPCraneEnv, build_observation, episode_streams
+from ..envs.dp_crane import (
+    _CELL_CONSTANT_SAMPLES,
+    BLOW_UP,
+    DPCraneEnv,
+    build_observation,
+    episode_streams,
+)
 from ..params import TABLE2, CraneParams
 from ..reference import _quintic
 
@@ -95,6 +101,16 @@ class MatchedForceTable:
             return tuple(v.take(substep) for v in self._values)
         dt = self.dt
         return (self.force(t), self.force(t + 0.5 * dt), self.force(t + dt))
+
+
+def _cell_table(disturbance, env) -> np.ndarray:
+    """Grid cell of every substep ``k`` of an episode: the arithmetic of
+    ``_GridProcess`` on ``t = k dt`` (``NoUnmatchedDisturbance`` has one cell)."""
+    t = np.arange(env.max_substeps + env.n_substeps + 1) * env.dt
+    period = getattr(disturbance, "period", None)
+    if period is None:
+        return np.zeros(t.size, dtype=np.int64)
+    return np.floor(t / period + 1e-9).astype(np.int64)
 
 
 class DPCraneVectorEnv(VectorEnv):
@@ -197,6 +213,8 @@ class DPCraneVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=bool)
         self._never_reset = np.ones(n, dtype=bool)
         self._sample_t = np.zeros(n)
+        self._unmatched_cells = None  # (disturbance, cell of each substep)
+        self._held_unmatched = None  # (disturbance, cells, (N, 3), (3, N)) last sampled
         self._renderer = None
 
     # Construction helpers -------------------------------------------------
@@ -421,6 +439,7 @@ class DPCraneVectorEnv(VectorEnv):
         self._last_wind[mask] = 0.0
         rows = None if mask.all() else mask
         self.unmatched_disturbance.reset(self._unmatched_rngs, rows)
+        self._held_unmatched = None  # new draws
         self._last_matched[mask] = self.matched_disturbance.force(np.zeros(idx.size))
         if self.wind is not None:
             self.wind.reset(self._wind_rngs, rows)
@@ -506,7 +525,6 @@ class DPCraneVectorEnv(VectorEnv):
     def _integrate(self, held, input_fn, active: np.ndarray) -> np.ndarray:
         """Run ``n_substeps`` RK4 substeps on the ``active`` instances; returns divergence."""
         dt = self.dt
-        sample = self.unmatched_disturbance.sample
         matched = self.matched_disturbance.force
         table = self._matched_table if self._tabulated is self.matched_disturbance else None
         wind, sensor, actuator = self.wind, self.sensor, self.actuator
@@ -532,15 +550,14 @@ class DPCraneVectorEnv(VectorEnv):
             # Inactive instances re-sample their last time: no draw leaves their generator.
             everyone = active.all()
             t_sample = t if everyone else np.where(active, t, self._sample_t)
-            unmatched = sample(t_sample)
+            unmatched, d = self._unmatched_values(t_sample, everyone)
             if wind is not None:
                 pf = np.asarray(wind.sample(t_sample), dtype=np.float64)
             self._sample_t = t_sample
-            d = np.ascontiguousarray(unmatched.T)
             if table is not None:
                 matched = table.stage_values(self._substep, t)
             new = self._rk4.step_array(state, u, dt, t, matched, d, pf)
-            all_finite = np.abs(new).max() < BLOW_UP  # False for NaN too
+            all_finite = -BLOW_UP < new.min() and new.max() < BLOW_UP  # False for NaN too
             if not all_finite:
                 finite = (np.abs(new) < BLOW_UP).all(axis=0)
             if everyone:
@@ -567,6 +584,26 @@ class DPCraneVectorEnv(VectorEnv):
         self._measured = self._state.copy() if sensor is None else measured
         self._record_inputs(u_rec, d_rec, w_rec)
         return diverged
+
+    def _unmatched_values(self, t_sample: np.ndarray, everyone: bool):
+        """``(N, 3)`` unmatched accelerations and their ``(3, N)`` copy. The library's
+        disturbances are constant within a grid cell, so while no instance changes
+        cell (known from its integer substep) the last values are reused."""
+        disturbance = self.unmatched_disturbance
+        cells = None
+        if everyone and type(disturbance).sample in _CELL_CONSTANT_SAMPLES:
+            table = self._unmatched_cells
+            if table is None or table[0] is not disturbance:
+                table = self._unmatched_cells = (disturbance, _cell_table(disturbance, self))
+            if self._substep.max() < table[1].size:
+                cells = table[1].take(self._substep)
+                held = self._held_unmatched
+                if held is not None and held[0] is disturbance and np.array_equal(held[1], cells):
+                    return held[2], held[3]
+        unmatched = disturbance.sample(t_sample)
+        d = np.ascontiguousarray(unmatched.T)
+        self._held_unmatched = None if cells is None else (disturbance, cells, unmatched, d)
+        return unmatched, d
 
     def _checked_input(self, u, t, active) -> np.ndarray:
         u = np.asarray(u, dtype=np.float64)
