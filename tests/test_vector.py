@@ -469,3 +469,15 @@ def test_controller_loop_reuses_the_observation_evaluation_only_while_it_is_vali
     env.step(np.zeros(env.action_space.shape, np.float32))
     fresh_per_step = len(calls) - 1  # one more for the new observation
     assert fresh_per_step == (9 if env_id == "DPCraneResidual-v0" else 10)
+
+
+def test_step_with_input_fn_cannot_modify_the_state_it_is_shown():
+    env = DPCraneVectorEnv(2)
+    env.reset(seed=0)
+
+    def meddling(state, t):
+        state[:, 0] = 100.0
+        return np.zeros(2)
+
+    with pytest.raises(ValueError, match="read-only"):
+        env.step_with(meddling)

@@ -103,6 +103,12 @@ class MatchedForceTable:
         return (self.force(t), self.force(t + 0.5 * dt), self.force(t + dt))
 
 
+def _read_only(view: np.ndarray) -> np.ndarray:
+    """``view`` made read-only: an ``input_fn`` sees the integrator's own state."""
+    view.flags.writeable = False
+    return view
+
+
 def _cell_table(disturbance, env) -> np.ndarray:
     """Grid cell of every substep ``k`` of an episode: the arithmetic of
     ``_GridProcess`` on ``t = k dt`` (``NoUnmatchedDisturbance`` has one cell)."""
@@ -477,7 +483,8 @@ class DPCraneVectorEnv(VectorEnv):
         ``(N,)`` physical inputs at every substep (a batched controller at 1 kHz).
 
         Inputs are saturated; a non-finite input of a running instance raises
-        ``ValueError`` before that substep, as the scalar env's ``step_with``.
+        ``ValueError`` before that substep, as the scalar env's ``step_with``. The
+        ``state`` array ``input_fn`` gets is read-only (it is the integrator's own).
         """
         stepping = self._begin_step()
         with np.errstate(over="ignore", invalid="ignore"):
@@ -543,7 +550,7 @@ class DPCraneVectorEnv(VectorEnv):
             t = self._substep * dt
             if input_fn is not None:
                 self._integrating = active  # for controller loops that record per instance
-                seen = state.T if sensor is None else measured.copy()  # state is never mutated
+                seen = _read_only(state.T) if sensor is None else measured.copy()
                 command = self._checked_input(input_fn(seen, t), t, active)
             # u_rec holds each instance's last applied input: the rate limit's reference.
             u = actuator.rate_limited(command, u_rec, max_change)
