@@ -37,17 +37,19 @@ def _rows_dot(rows: np.ndarray, vector: np.ndarray) -> np.ndarray:
 
 
 def _surface_model(gamma):
-    """``(Gamma B(X), Gamma f(X))`` of the nominal model, ``f = (v, g1, wh, g2, wp, g3)``
-    the drift of ``X' = f(X) + B(X) F`` (eq. 2), written over ``xp`` so that
-    :class:`~crane_gym.straight_line.BatchedFunction` can trace it with ``Gamma``
-    baked in."""
+    """``(Gamma B(X), Gamma f(X), *physics.trig(X))`` of the nominal model, with
+    ``f = (v, g1, wh, g2, wp, g3)`` the drift of ``X' = f(X) + B(X) F`` (eq. 2),
+    written over ``xp`` so that :class:`~crane_gym.straight_line.BatchedFunction` can
+    trace it with ``Gamma`` baked in. The trigonometry is returned for the plant's
+    integrator, which needs it at the same state."""
     G0, G1, G2, G3, G4, G5 = (float(g) for g in gamma)
 
     def model(xp, c, v, th, wh, tp, wp):
-        g1, g2, g3, b1, b2, b3 = physics.control_affine(xp, c, th, wh, tp, wp)
+        tr = physics.trig(xp, th, tp)
+        g1, g2, g3, b1, b2, b3 = physics.control_affine(xp, c, th, wh, tp, wp, tr)
         gamma_b = G1 * b1 + G3 * b2 + G5 * b3
         gamma_f = G0 * v + G1 * g1 + G2 * wh + G3 * g2 + G4 * wp + G5 * g3
-        return gamma_b, gamma_f
+        return (gamma_b, gamma_f, *tr)
 
     return model
 
@@ -64,6 +66,7 @@ class Evaluation(NamedTuple):
     w_rate: np.ndarray  # w'
     gamma_b: np.ndarray  # Gamma B(X) (after the singularity floor)
     singular: np.ndarray  # bool: |Gamma B(X)| was below the floor
+    trig: physics.Trig  # physics.trig of the evaluated state
 
 
 class SlidingModeController:
@@ -144,13 +147,15 @@ class SlidingModeController:
         for name in ("xi", "w", "u_eq", "u_sw", "force"):
             setattr(self, name, np.zeros(n))
         self.singular = np.zeros(n, dtype=bool)
+        self.trig = None  # physics.Trig of the last evaluated state
         for name in self.TUNABLES:
             self._set_gain(name, np.full(n, float(getattr(self.params, name))))
         self._gains_changed()
 
     @property
     def model(self) -> straight_line.BatchedFunction:
-        """The nominal model ``(Gamma B(X), Gamma f(X))`` of ``(v, th, wh, tp, wp)``."""
+        """The nominal model ``(Gamma B(X), Gamma f(X), *physics.trig(X))`` of
+        ``(v, th, wh, tp, wp)``."""
         return self._model
 
     # Episode state ------------------------------------------------------
@@ -230,7 +235,7 @@ class SlidingModeController:
         state, reference = self._check_arrays(state, reference)
         e = state - reference
         x, v, th, wh, tp, wp = state.T  # the six components (physics.state_components)
-        gamma_b, gamma_f = self._model(v, th, wh, tp, wp)
+        gamma_b, gamma_f, *trig = self._model(v, th, wh, tp, wp)
         Gm = self.Gamma
         floor = self.surface.min_gamma_b
         singular = np.abs(gamma_b) < floor
@@ -257,6 +262,7 @@ class SlidingModeController:
             w_rate,
             gamma_b,
             singular,
+            physics.Trig(*trig),
         )
 
     def compute(self, state, reference, reference_rate=None, *, evaluation=None) -> np.ndarray:
@@ -267,6 +273,7 @@ class SlidingModeController:
         """
         ev = self.evaluate(state, reference, reference_rate) if evaluation is None else evaluation
         self.xi, self.w, self.u_eq, self.u_sw, self.force = ev.xi, ev.w, ev.u_eq, ev.u_sw, ev.force
+        self.trig = ev.trig  # of the state just evaluated (the plant's integrator reuses it)
         self.singular |= ev.singular
         self.integral = self.integral + self.dt * ev.surface_rate
         self.w_state = self.w_state + self.dt * ev.w_rate

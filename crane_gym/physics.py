@@ -181,12 +181,13 @@ def _solve_sym3(a, b, cc, d, e, f, r1, r2, r3):
     )
 
 
-def control_affine(xp, c: Coefficients, th, wh, tp, wp):
+def control_affine(xp, c: Coefficients, th, wh, tp, wp, tr: Trig | None = None):
     """Paper eq. (2): accelerations ``q'' = g(X) + b(X) F`` for a net cart force ``F``.
 
     Returns ``(g1, g2, g3, b1, b2, b3)``; each is a float or an ``(N,)`` array.
+    ``tr`` is ``trig(xp, th, tp)`` if the caller has it.
     """
-    tr = trig(xp, th, tp)
+    tr = trig(xp, th, tp) if tr is None else tr
     m = mass_matrix_entries(xp, c, th, tp, tr)
     r1, r2, r3 = _minus_bias(c, tr, wh, wp)
     g1, g2, g3 = _solve_sym3(*m, r1, r2, r3)
@@ -195,18 +196,19 @@ def control_affine(xp, c: Coefficients, th, wh, tp, wp):
     return g1, g2, g3, b1, b2, b3
 
 
-def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None):
+def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None, tr=None):
     """Time derivative of the six state components.
 
     ``u`` is the held input (force or voltage, see :class:`Coefficients`),
     ``d_matched`` the matched disturbance force [N], ``d_unmatched`` the three
     unmatched accelerations ``(D1, D2, D3)`` and ``payload_force`` a horizontal
     force on the payload [N] (wind), which enters as the generalised forces
-    ``F_w * (1, L1 cos th, L2 cos tp)``.
+    ``F_w * (1, L1 cos th, L2 cos tp)``. ``tr`` is ``trig(xp, th, tp)`` of this state,
+    if the caller has it.
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
-    tr = trig(xp, th, tp)
+    tr = trig(xp, th, tp) if tr is None else tr
     m = mass_matrix_entries(xp, c, th, tp, tr)
     r1, q2, q3 = _minus_bias(c, tr, wh, wp)
     q1 = force + r1

@@ -215,19 +215,25 @@ def traced_source(wind: bool, name: str = "rk4", constants=None) -> str:
     return _trace(build, (*_STATE, *_INPUTS, *(("pf",) if wind else ())), name, constants)
 
 
-def acceleration_source(wind: bool, name: str = "accelerations", constants=None) -> str:
-    """Source of ``name(x, v, th, wh, tp, wp, u, D1, D2, D3, d, [pf,] *coefs)`` returning
-    the three accelerations of ``physics.derivatives`` (the other three derivatives
-    are the velocities themselves); ``d`` is the matched force at the stage time."""
+def acceleration_source(
+    wind: bool, name: str = "accelerations", constants=None, given_trig: bool = False
+) -> str:
+    """Source of ``name(x, v, th, wh, tp, wp, u, D1, D2, D3, d, [pf,] [*trig,] *coefs)``
+    returning the three accelerations of ``physics.derivatives`` (the other three
+    derivatives are the velocities themselves); ``d`` is the matched force at the
+    stage time; with ``given_trig`` the six fields of ``physics.Trig`` of the state
+    are arguments instead of being computed."""
+    trig_names = physics.Trig._fields if given_trig else ()
 
     def build(xp, coefs, sym):
         state = tuple(sym[n] for n in _STATE)
         unmatched = (sym["D1"], sym["D2"], sym["D3"])
-        extra = (sym["pf"],) if wind else ()
-        k = physics.derivatives(xp, coefs, state, sym["u"], sym["d"], unmatched, *extra)
+        extra = (sym["pf"],) if wind else (None,)
+        tr = physics.Trig(*(sym[n] for n in trig_names)) if given_trig else None
+        k = physics.derivatives(xp, coefs, state, sym["u"], sym["d"], unmatched, *extra, tr)
         return k[1], k[3], k[5]
 
-    args = (*_STATE, "u", "D1", "D2", "D3", "d", *(("pf",) if wind else ()))
+    args = (*_STATE, "u", "D1", "D2", "D3", "d", *(("pf",) if wind else ()), *trig_names)
     return _trace(build, args, name, constants)
 
 
@@ -448,14 +454,23 @@ class BatchedRK4(_BufferedKernel):
         new = self.step_array(np.stack(state), u, dt, t, matched, d_unmatched, payload_force)
         return tuple(new)
 
-    def step_array(self, state, u, dt, t, matched, d_unmatched, payload_force=None):
-        """The new ``(6, N)`` state from a ``(6, N)`` one (a fresh array)."""
+    def step_array(self, state, u, dt, t, matched, d_unmatched, payload_force=None, trig=None):
+        """The new ``(6, N)`` state from a ``(6, N)`` one (a fresh array). ``trig`` is
+        ``physics.trig`` of ``state`` if the caller has it (a controller evaluated at
+        the same state): the first stage then reuses it."""
         wind = payload_force is not None
         kernel = self._kernel(
             ("accelerations", wind),
             lambda: acceleration_source(wind, "_kernel", constants=self._constants),
             into_outputs=True,
         )
+        first = None
+        if trig is not None and kernel is not None:
+            first = self._kernel(
+                ("accelerations", wind, "given trig"),
+                lambda: acceleration_source(wind, "_kernel", self._constants, given_trig=True),
+                into_outputs=True,
+            )
         if matched is None:
             stages = (0.0, 0.0, 0.0)
         elif isinstance(matched, tuple):
@@ -477,7 +492,12 @@ class BatchedRK4(_BufferedKernel):
                 np.multiply(step, k[j - 1], out=scratch)
                 stage = np.add(state, scratch, out=k[5])
             k[j][0::2] = stage[1::2]  # x' = v, th' = wh, tp' = wp
-            fn(*stage, *inputs, d, *extra, buffers, (k[j][1], k[j][3], k[j][5]))
+            rows = (k[j][1], k[j][3], k[j][5])
+            if j == 0 and first is not None:
+                given = (*extra[: len(extra) - len(self._extra)], *trig, *self._extra)
+                first[0](*stage, *inputs, d, *given, first[1], rows)
+            else:
+                fn(*stage, *inputs, d, *extra, buffers, rows)
         total = np.multiply(2.0, k[1], out=scratch)  # s + dt/6 (k1 + 2 k2 + 2 k3 + k4)
         np.add(k[0], total, out=total)
         np.add(total, np.multiply(2.0, k[2], out=k[5]), out=total)

@@ -454,6 +454,9 @@ def test_batched_straight_line_rk4_is_bit_for_bit_physics(num_envs):
                     got = stepper(state, u, 0.001, t, given, d, wind)
                     for w, g in zip(want, got):
                         np.testing.assert_array_equal(g, w)
+                trig = physics.trig(np, state[2], state[4])  # as a controller hands it over
+                got = stepper.step_array(np.stack(state), u, 0.001, t, matched, d, wind, trig)
+                np.testing.assert_array_equal(got, np.stack(want))
 
 
 @pytest.mark.parametrize("env_id", ["DPCraneResidual-v0", "DPCraneTuning-v0"])
@@ -481,3 +484,17 @@ def test_step_with_input_fn_cannot_modify_the_state_it_is_shown():
 
     with pytest.raises(ValueError, match="read-only"):
         env.step_with(meddling)
+
+
+@pytest.mark.parametrize(("scenario", "shared"), [("default", True), ("noisy", False)])
+def test_integrator_reuses_the_controllers_trigonometry_only_for_the_true_state(scenario, shared):
+    """With a perfect sensor the controller evaluated the very state the integrator
+    starts from, so its first RK4 stage takes the controller's sin/cos; with sensor
+    noise the controller saw another state and nothing is shared."""
+    env = gym.make_vec(
+        "DPCraneResidual-v0", num_envs=3, vectorization_mode="vector_entry_point", scenario=scenario
+    )
+    env.reset(seed=0)
+    env.step(np.zeros((3, 1), np.float32))
+    kernels = env.unwrapped._rk4._buffers if hasattr(env, "unwrapped") else env._rk4._buffers
+    assert (("accelerations", False, "given trig") in kernels) == shared

@@ -128,6 +128,9 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             diverged = self._integrate(None, input_fn, stepping)
         return self._finish_step(stepping, diverged)
 
+    def _trig_of_input_state(self):
+        return self.controller.trig  # its evaluation of this substep's (true) state
+
     def step_with(self, input_fn):
         raise NotImplementedError(
             f"{type(self).__name__} runs its own controller; use step(actions)"

@@ -543,7 +543,7 @@ class DPCraneVectorEnv(VectorEnv):
         u_rec, d_rec = self._last_input.copy(), self._last_unmatched.copy()
         w_rec = self._last_wind.copy()
         command = None if held is None else actuator.saturate(held)
-        pf = None
+        pf = trig = None
         for _ in range(self.n_substeps):
             if not active.any():
                 break
@@ -552,6 +552,7 @@ class DPCraneVectorEnv(VectorEnv):
                 self._integrating = active  # for controller loops that record per instance
                 seen = _read_only(state.T) if sensor is None else measured.copy()
                 command = self._checked_input(input_fn(seen, t), t, active)
+                trig = None if sensor is not None else self._trig_of_input_state()
             # u_rec holds each instance's last applied input: the rate limit's reference.
             u = actuator.rate_limited(command, u_rec, max_change)
             # Inactive instances re-sample their last time: no draw leaves their generator.
@@ -563,7 +564,7 @@ class DPCraneVectorEnv(VectorEnv):
             self._sample_t = t_sample
             if table is not None:
                 matched = table.stage_values(self._substep, t)
-            new = self._rk4.step_array(state, u, dt, t, matched, d, pf)
+            new = self._rk4.step_array(state, u, dt, t, matched, d, pf, trig)
             all_finite = -BLOW_UP < new.min() and new.max() < BLOW_UP  # False for NaN too
             if not all_finite:
                 finite = (np.abs(new) < BLOW_UP).all(axis=0)
@@ -611,6 +612,11 @@ class DPCraneVectorEnv(VectorEnv):
         d = np.ascontiguousarray(unmatched.T)
         self._held_unmatched = None if cells is None else (disturbance, cells, unmatched, d)
         return unmatched, d
+
+    def _trig_of_input_state(self):
+        """``physics.trig`` of the state ``input_fn`` just saw, if it computed it (a
+        batched controller does), for the integrator's first stage; else ``None``."""
+        return None
 
     def _checked_input(self, u, t, active) -> np.ndarray:
         u = np.asarray(u, dtype=np.float64)
