@@ -96,7 +96,7 @@ class _GridProcess:
     def _values(self, t) -> np.ndarray:
         if isinstance(t, float) and self._cell.shape == (1,):
             return self._scalar_values(t)
-        cell = np.floor(np.asarray(t) / self.period + 1e-9).astype(np.int64).reshape(-1)
+        cell = self.cells_of(t).reshape(-1)
         if cell.shape != self._cell.shape:  # one time for the whole batch
             cell = np.broadcast_to(cell, self._cell.shape)
         stale = np.flatnonzero(cell != self._cell)
@@ -109,6 +109,10 @@ class _GridProcess:
     def cell_of(self, t: float) -> int:
         """The grid cell of time ``t``: the value is constant within a cell."""
         return math.floor(t / self.period + 1e-9)
+
+    def cells_of(self, t) -> np.ndarray:
+        """:meth:`cell_of` for an array of times (``int64``)."""
+        return np.floor(np.asarray(t) / self.period + 1e-9).astype(np.int64)
 
     def _scalar_values(self, t: float) -> np.ndarray:
         """``_values`` for one instance at a float time: the same cell arithmetic
@@ -216,6 +220,9 @@ class NoUnmatchedDisturbance:
 
     def cell_of(self, t: float) -> int:
         return 0  # constant
+
+    def cells_of(self, t) -> np.ndarray:
+        return np.zeros(np.shape(t), dtype=np.int64)
 
     def __repr__(self) -> str:
         return "NoUnmatchedDisturbance()"

@@ -386,20 +386,23 @@ class _BufferedKernel:
         self._constants = c if shared else None
         self._extra = () if shared else tuple(c)
         self._buffers: dict = {}
+        self._resolved: dict = {}  # key -> (function, buffers), or None for the reference
 
     def _kernel(self, key: tuple, make_source: Callable, into_outputs: bool = False):
         """``(function, buffers)``, or ``None`` to use the reference: for ``N = 1``
         NumPy's ``out=`` path on one-element arrays is slower than plain calls."""
-        if self.num_envs == 1:
-            return None
-        compiled = _batched_function((*key, self._constants), make_source, into_outputs)
-        if compiled is False:
-            return None
-        fn, n_slots = compiled
-        buffers = self._buffers.get(key)
-        if buffers is None:
-            buffers = self._buffers[key] = [np.empty(self.num_envs) for _ in range(n_slots)]
-        return fn, buffers
+        if key in self._resolved:  # the hot path: no hashing of the coefficients
+            return self._resolved[key]
+        kernel = None
+        compiled = False
+        if self.num_envs > 1:
+            compiled = _batched_function((*key, self._constants), make_source, into_outputs)
+        if compiled is not False:
+            fn, n_slots = compiled
+            self._buffers[key] = [np.empty(self.num_envs) for _ in range(n_slots)]
+            kernel = (fn, self._buffers[key])
+        self._resolved[key] = kernel
+        return kernel
 
 
 class BatchedFunction(_BufferedKernel):

@@ -109,16 +109,6 @@ def _read_only(view: np.ndarray) -> np.ndarray:
     return view
 
 
-def _cell_table(disturbance, env) -> np.ndarray:
-    """Grid cell of every substep ``k`` of an episode: the arithmetic of
-    ``_GridProcess`` on ``t = k dt`` (``NoUnmatchedDisturbance`` has one cell)."""
-    t = np.arange(env.max_substeps + env.n_substeps + 1) * env.dt
-    period = getattr(disturbance, "period", None)
-    if period is None:
-        return np.zeros(t.size, dtype=np.int64)
-    return np.floor(t / period + 1e-9).astype(np.int64)
-
-
 class DPCraneVectorEnv(VectorEnv):
     """``num_envs`` independent DPCrane instances stepped together (see the module docstring).
 
@@ -602,7 +592,8 @@ class DPCraneVectorEnv(VectorEnv):
         if everyone and type(disturbance).sample in _CELL_CONSTANT_SAMPLES:
             table = self._unmatched_cells
             if table is None or table[0] is not disturbance:
-                table = self._unmatched_cells = (disturbance, _cell_table(disturbance, self))
+                t = np.arange(self.max_substeps + self.n_substeps + 1) * self.dt  # k dt
+                table = self._unmatched_cells = (disturbance, disturbance.cells_of(t))
             if self._substep.max() < table[1].size:
                 cells = table[1].take(self._substep)
                 held = self._held_unmatched
