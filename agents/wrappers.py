@@ -135,8 +135,8 @@ def _check_relative(owner: str, relative):
 
 def _baseline_column(obs_size: int) -> int | None:
     """Index of the controller's baseline-force column in a controller-loop observation."""
-    from crane_gym.envs.dp_crane import OBSERVATION_NAMES
-    from crane_gym.wrappers.core import INTERNAL_NAMES
+    from crane_gym.envs.features import INTERNAL_NAMES
+    from crane_gym.episodes import OBSERVATION_NAMES
 
     col = len(OBSERVATION_NAMES) + INTERNAL_NAMES.index("baseline_force_fraction")
     return col if obs_size > col else None

@@ -1,4 +1,20 @@
-"""crane-gym: Gymnasium environments for the perturbed double-pendulum overhead crane."""
+"""crane-gym: Gymnasium environments for the perturbed double-pendulum overhead crane.
+
+The house, from the ground up (each layer imports only the ones below it):
+
+* parts: :mod:`.params`, :mod:`.physics` (and its traced fast path
+  :mod:`.straight_line`), :mod:`.actuator`, :mod:`.disturbances`, :mod:`.sensors`,
+  :mod:`.reference`, :mod:`.reward`, :mod:`.constraints`, :mod:`.metrics` (frozen),
+  :mod:`.scenarios` (data), and :mod:`.protocols` (what a replaceable part provides);
+* :mod:`.config` (the env keywords turned into parts, once) and :mod:`.episodes`
+  (the batched bookkeeping every env shares);
+* :mod:`.envs` (scalar envs) and :mod:`.vector` (their native vector versions),
+  :mod:`.wrappers` (composable ``gym.Wrapper``s), :mod:`.sb3` (the SB3 adapter),
+  :mod:`.rendering`.
+
+The paper's controllers live in the top-level ``baselines`` package; the
+controller-loop ids name its factories (``baselines.envs``) as string entry points.
+"""
 
 from gymnasium.envs.registration import register, registry
 
@@ -23,13 +39,13 @@ ENV_IDS = {
         "kwargs": {"perturbed": False},
     },
     "DPCraneResidual-v0": {
-        "entry_point": "crane_gym.wrappers:make_residual_env",
-        "vector_entry_point": "crane_gym.vector.controller_loop:make_residual_vector",
+        "entry_point": "baselines.envs:make_residual_env",
+        "vector_entry_point": "baselines.envs:make_residual_vector",
         "kwargs": {},
     },
     "DPCraneTuning-v0": {
-        "entry_point": "crane_gym.wrappers:make_tuning_env",
-        "vector_entry_point": "crane_gym.vector.controller_loop:make_tuning_vector",
+        "entry_point": "baselines.envs:make_tuning_env",
+        "vector_entry_point": "baselines.envs:make_tuning_vector",
         "kwargs": {},
     },
 }

@@ -9,6 +9,11 @@ works. They are written for a batch of ``N`` cranes; the scalar env uses ``N = 1
   ``tp''``. It is piecewise constant on its *own* time grid (ERRATA item 3), so a
   finer integrator step does not change the disturbance a run sees. Its random
   draws come from the generator the env passes to :meth:`reset` (``env.np_random``).
+
+What a replacement must provide is in :mod:`crane_gym.protocols`; the classes here
+declare their :class:`~crane_gym.protocols.Capability` values (time-only, constant
+per grid cell), which the envs' fast paths rely on. A subclass that changes the
+values must declare its own ``capabilities``.
 """
 
 from __future__ import annotations
@@ -18,6 +23,10 @@ import math
 import numpy as np
 
 from .params import validate_positive
+from .protocols import Capability
+
+_TIME_ONLY = frozenset({Capability.TIME_ONLY})
+_CELL_CONSTANT = frozenset({Capability.CELL_CONSTANT})
 
 __all__ = [
     "DrydenGustWind",
@@ -32,6 +41,8 @@ __all__ = [
 class PaperMatchedDisturbance:
     """``d(t) = 2 sin 3t + cos t + 2`` [N], the paper's matched uncertainty."""
 
+    capabilities = _TIME_ONLY
+
     def force(self, t):
         if isinstance(t, float):
             return 2.0 * math.sin(3.0 * t) + math.cos(t) + 2.0
@@ -44,6 +55,8 @@ class PaperMatchedDisturbance:
 class NoMatchedDisturbance:
     """No matched disturbance."""
 
+    capabilities = _TIME_ONLY
+
     def force(self, t):
         return 0.0 if isinstance(t, float) else np.zeros_like(t)
 
@@ -53,6 +66,8 @@ class NoMatchedDisturbance:
 
 class _GridProcess:
     """Per-instance random process advanced cell by cell on its own time grid."""
+
+    capabilities = _CELL_CONSTANT
 
     def __init__(self, period: float, width: int):
         self.period = float(period)
@@ -209,6 +224,8 @@ class UniformUnmatchedDisturbance(_GridProcess):
 class NoUnmatchedDisturbance:
     """No unmatched disturbance."""
 
+    capabilities = _CELL_CONSTANT
+
     def __init__(self):
         self._n = 0
 
@@ -306,6 +323,8 @@ class DrydenGustWind(_GridProcess):
 
 class NoWind:
     """No wind."""
+
+    capabilities = _TIME_ONLY
 
     def reset(self, rngs, indices=None) -> None:
         pass

@@ -39,12 +39,12 @@ def _env_rollout(name, x0, duration, control_period=0.05, seed=0, **kwargs):
     env = DPCraneEnv(episode_duration=duration, control_period=control_period)
     env.reset(seed=seed, options={"initial_state": list(x0), "target": 1.0})
     ctrl = make_controller(name, **kwargs)
-    ctrl.reset(env.state[None], env.reference.state(0.0)[None])
+    ctrl.reset(env.state[None], env.reference_state(0.0)[None])
     times, states = [0.0], [env.state]
     terminated = truncated = False
     while not (terminated or truncated):
         _, _, terminated, truncated, _ = env.step_with(
-            lambda s, t: ctrl.compute(s[None], env.reference.state(t)[None])[0]
+            lambda s, t: ctrl.compute(s[None], env.reference_state(t)[None])[0]
         )
         times.append(env.time)
         states.append(env.state)

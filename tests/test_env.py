@@ -391,6 +391,8 @@ def test_truncation_follows_episode_duration_and_control_period():
 class RecordingUnmatched(UniformUnmatchedDisturbance):
     """Records every value the env samples, keyed by time."""
 
+    capabilities = frozenset()  # sampled at every substep, not once per cell
+
     def __init__(self):
         super().__init__()
         self.log = {}

@@ -22,7 +22,8 @@ import crane_gym
 from crane_gym import TABLE2
 from crane_gym.actuator import Actuator
 from crane_gym.disturbances import DrydenGustWind
-from crane_gym.envs.dp_crane import DPCraneEnv, episode_streams
+from crane_gym.envs.dp_crane import DPCraneEnv
+from crane_gym.episodes import episode_streams
 from crane_gym.reference import QuinticReference
 from crane_gym.scenarios import SCENARIOS, ParameterRanges, Scenario
 from crane_gym.vector import DPCraneVectorEnv
@@ -185,8 +186,8 @@ def test_controllers_track_the_moving_reference_with_its_feed_forward():
 
     env = gym.make("DPCraneResidual-v0", scenario="s-curve", control_period=0.001)
     _, info = env.reset(seed=0)
-    crane = env.unwrapped.env
-    ref = crane.reference
+    move = SCENARIOS["s-curve"].move_duration
+    ref = QuinticReference(info["state"][0], info["target"], move)  # built independently
     ctrl = make_controller("nsstc")
     state = info["measured_state"][None]
     ctrl.reset(state, ref.state(0.0)[None])

@@ -303,6 +303,8 @@ def test_nan_in_one_action_raises_and_corrupts_no_instance():
 class _BlowsUpInstanceZero(PaperMatchedDisturbance):
     """The paper's matched force, but infinite for instance 0 after 25 ms."""
 
+    capabilities = frozenset()  # no longer a function of time alone
+
     def force(self, t):
         f = super().force(t)
         if isinstance(t, np.ndarray) and t.size == N:

@@ -1,7 +1,15 @@
-"""The perturbed double-pendulum overhead crane as a Gymnasium environment."""
+"""The perturbed double-pendulum overhead crane as a Gymnasium environment.
+
+:class:`DPCraneEnv` composes the parts of :mod:`crane_gym` (physics, actuator,
+disturbances, sensors, reference, reward, constraints), built once by
+:class:`~crane_gym.config.CraneConfig`. Its episode bookkeeping is
+:class:`~crane_gym.episodes.EpisodeBook` at ``N = 1``, shared with the vector env;
+only the integrator is its own: a float RK4 loop (:func:`crane_gym.straight_line.rk4_step`).
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import Any
@@ -9,149 +17,27 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 
 from .. import physics, straight_line
-from ..actuator import Actuator
-from ..constraints import ConstraintMonitor
-from ..disturbances import (
-    DrydenGustWind,
-    NoMatchedDisturbance,
-    NoUnmatchedDisturbance,
-    PaperMatchedDisturbance,
-    UniformUnmatchedDisturbance,
+from ..config import CraneConfig
+from ..episodes import (
+    BLOW_UP,
+    OBSERVATION_NAMES,
+    EpisodeBook,
+    HeldUnmatched,
+    checked_actions,
+    scalar_info,
 )
-from ..params import TABLE2, CraneParams, validate_positive
-from ..reference import QuinticReference, StepReference
-from ..reward import QuadraticCost
-from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, Scenario, get_scenario
-from ..sensors import GaussianStateNoise, SensorChain, StateDelay
+from ..params import TABLE2, CraneParams
+from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE
 
-__all__ = [
-    "OBSERVATION_NAMES",
-    "PAPER_NONZERO_STATE",
-    "PAPER_ZERO_STATE",
-    "DPCraneEnv",
-    "episode_streams",
-    "first_episode_stream",
-    "scenario_sensor",
-    "scenario_wind",
-]
+__all__ = ["OBSERVATION_NAMES", "PAPER_NONZERO_STATE", "PAPER_ZERO_STATE", "DPCraneEnv"]
 
-#: Observation layout (see the class docstring's table).
-OBSERVATION_NAMES = (
-    "position_error",
-    "velocity_error",
-    "hook_angle",
-    "hook_rate",
-    "payload_angle",
-    "payload_rate",
-    "payload_position_error",
-    "last_force_fraction",
-)
-# The paper's initial states (Sect. 4; both track a 1 m target) are
-# ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE``, defined in crane_gym.scenarios.
-
-#: A state component beyond this magnitude counts as a numerical blow-up.
-BLOW_UP = 1e9
-#: Random initial states are uniform in ``[-half, half]`` per component (paper order).
-INITIAL_STATE_HALF_WIDTH = np.array([0.05, 0.05, 0.02, 0.02, 0.02, 0.02])
+#: ``input_fn(measured_state (6,), t) -> physical input``, called at every substep.
 InputFn = Callable[[np.ndarray, float], float]
-#: Child generators spawned from an episode's generator at every reset, in this order.
-EPISODE_STREAMS = ("plant", "wind", "sensor", "unmatched")
-
-
-def episode_streams(rng: np.random.Generator) -> list[np.random.Generator]:
-    """The per-episode child generators of :data:`EPISODE_STREAMS` (plant, wind,
-    sensor, unmatched disturbance).
-
-    ``Generator.spawn`` derives them from ``rng``'s seed sequence without drawing
-    from ``rng``, so the initial state (drawn from ``rng`` itself) and the
-    unmatched disturbance are the same whichever components a scenario switches
-    on, and one component's draws never shift another's. A generator without a seed
-    sequence falls back to seeding the children from ``rng``'s own draws.
-    """
-    try:
-        return rng.spawn(len(EPISODE_STREAMS))
-    except (TypeError, ValueError):
-        seeds = rng.integers(0, 2**63, size=len(EPISODE_STREAMS))
-        return [np.random.default_rng(int(s)) for s in seeds]
-
-
-def first_episode_stream(seed: int, name: str) -> np.random.Generator:
-    """The ``name`` stream (one of :data:`EPISODE_STREAMS`) of the first episode after
-    ``reset(seed=seed)``: what that episode's component draws from."""
-    rng, _ = seeding.np_random(int(seed))
-    return episode_streams(rng)[EPISODE_STREAMS.index(name)]
-
-
-def scenario_wind(scenario: Scenario, wind):
-    """The wind object: ``wind`` if given (needs ``reset``/``sample``), else the
-    scenario's :class:`~crane_gym.disturbances.DrydenGustWind`, else ``None`` (off)."""
-    if wind is not None:
-        if not all(callable(getattr(wind, m, None)) for m in ("reset", "sample")):
-            raise ValueError(f"wind must have reset(rngs, indices) and sample(t), got {wind!r}")
-        return wind
-    return None if scenario.wind is None else DrydenGustWind(**scenario.wind)
-
-
-def scenario_sensor(scenario: Scenario, sensor):
-    """The sensor model: ``sensor`` if given (needs ``reset``/``measure``), else the
-    scenario's delay then noise (:class:`~crane_gym.sensors.SensorChain`), else
-    ``None`` (a perfect sensor)."""
-    if sensor is not None:
-        if not all(callable(getattr(sensor, m, None)) for m in ("reset", "measure")):
-            raise ValueError(
-                f"sensor must have reset(rngs, state, indices) and measure(state), got {sensor!r}"
-            )
-        return sensor
-    parts = []
-    if scenario.sensor_delay:
-        parts.append(StateDelay(scenario.sensor_delay))
-    if scenario.sensor_noise is not None:
-        parts.append(GaussianStateNoise(scenario.sensor_noise))
-    if not parts:
-        return None
-    return parts[0] if len(parts) == 1 else SensorChain(*parts)
-
-
-def build_observation(state, reference_state, last_force, params: CraneParams, force_scale):
-    """Observation rows for ``(N, 6)`` states; shared by the scalar and vector envs."""
-    e = state - reference_state
-    payload_x = state[:, 0] + params.L1 * np.sin(state[:, 2]) + params.L2 * np.sin(state[:, 4])
-    obs = np.empty((state.shape[0], len(OBSERVATION_NAMES)), dtype=np.float64)
-    obs[:, 0:2] = e[:, 0:2]
-    obs[:, 2:6] = state[:, 2:6]
-    obs[:, 6] = payload_x - reference_state[:, 0]
-    obs[:, 7] = last_force / force_scale
-    return obs
-
-
-#: Speed bounds of the observation box; faster motion is clipped in the observation.
-MAX_OBSERVED_SPEED = 20.0  # [m/s]
-MAX_OBSERVED_RATE = 50.0  # [rad/s]
-
-
-def observation_bounds(rail_limits, params: CraneParams) -> np.ndarray:
-    """Symmetric float32 bounds of the observation box (targets lie on the rail)."""
-    span = rail_limits[1] - rail_limits[0]
-    half_pi = math.pi / 2
-    return np.array(
-        [
-            span,
-            MAX_OBSERVED_SPEED,
-            half_pi,
-            MAX_OBSERVED_RATE,
-            half_pi,
-            MAX_OBSERVED_RATE,
-            span + params.L1 + params.L2,
-            1.0,
-        ],
-        dtype=np.float32,
-    )
-
-
-_CELL_CONSTANT_SAMPLES = (UniformUnmatchedDisturbance.sample, NoUnmatchedDisturbance.sample)
+#: ``listener(state (6,), applied_input, t, unmatched (3,))``, called at every substep.
+SubstepListener = Callable[[np.ndarray, float, float, np.ndarray], None]
+_ONE = np.ones(1, dtype=bool)
 
 
 def _finite_state(components) -> bool:
@@ -234,7 +120,8 @@ class DPCraneEnv(gym.Env):
     ``reset(options=...)`` accepts ``"initial_state"`` (6 floats, paper order) and
     ``"target"`` (float, m), which override the scenario's; the paper's cases are
     ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE`` with target 1 (or
-    ``scenario="paper-zero"``/``"paper-nonzero"``).
+    ``scenario="paper-zero"``/``"paper-nonzero"``). The draw order is documented
+    in :mod:`crane_gym.episodes`.
 
     ## Scenarios
 
@@ -282,6 +169,21 @@ class DPCraneEnv(gym.Env):
     leaves ``rail_limits``, ``"non_finite_state"`` when the integration diverges
     (the last finite state is kept, so the observation stays finite).
     *Truncation*: after ``episode_duration`` seconds of simulated time (10 s).
+    The horizon is set in seconds, by ``episode_duration``, and ``env.spec``
+    reports it in steps (``max_episode_steps``, so Gymnasium's
+    ``TimeAwareObservation`` works). ``gym.make(..., max_episode_steps=K)`` adds
+    Gymnasium's ``TimeLimit`` on top, which can only end episodes earlier: for
+    longer episodes raise ``episode_duration``.
+
+    ## Substep listeners
+
+    ``env.add_substep_listener(fn)`` calls ``fn(state, applied_input, t, unmatched)``
+    at every physics substep, before it is integrated: the true 6-state at its start
+    (a copy), the input applied over it (after saturation and rate limit: a force
+    [N] or a voltage [V]; ``env.force_of_input`` turns it into the cart force), its
+    start time [s] and the unmatched accelerations held over it.
+    ``remove_substep_listener(fn)`` removes it. The benchmark records its 1 kHz
+    trajectories this way (:mod:`crane_gym.recording`).
 
     ## Arguments
 
@@ -300,7 +202,7 @@ class DPCraneEnv(gym.Env):
     | ``episode_duration`` | ``10.0`` | time limit [s] (truncation) |
     | ``rail_limits`` | ``(-2, 4)`` | allowed cart positions [m] |
     | ``target`` | scenario's (1.0) | default target position [m] |
-    | ``reward_fn`` | ``QuadraticCost()`` | callable of (e_x, th_h, th_p, F/F_max) |
+    | ``reward_fn`` | ``QuadraticCost()`` | callable of (e_x, th_h, th_p, F/F_max) arrays |
     | ``render_mode`` | ``None`` | ``"human"`` or ``"rgb_array"`` |
     | ``scenario`` | ``"default"`` | a scenario name or :class:`~crane_gym.scenarios.Scenario` |
     | ``wind`` | scenario's (none) | payload wind, an object with ``reset``/``sample`` |
@@ -310,7 +212,11 @@ class DPCraneEnv(gym.Env):
     Bad arguments raise ``ValueError`` naming the field: an unknown scenario (the
     message lists the names), a scenario whose target, fixed initial state or
     random-start centre lies off this env's rail, a random sway spread reaching
-    the sway limit.
+    the sway limit, a flag that is not a bool, more than
+    :data:`~crane_gym.config.MAX_SUBSTEPS_PER_STEP` substeps per step, a control
+    period longer than the episode. An unknown keyword raises ``TypeError`` that
+    lists the allowed ones. The components a user may replace (disturbances,
+    wind, sensor, reward) follow the protocols of :mod:`crane_gym.protocols`.
 
     ## Version History
 
@@ -319,257 +225,122 @@ class DPCraneEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
 
-    def __init__(
-        self,
-        params: CraneParams = TABLE2,
-        *,
-        nominal_params: CraneParams | None = None,
-        perturbed: bool = True,
-        friction: bool | None = None,
-        matched_disturbance=None,
-        unmatched_disturbance=None,
-        action_mode: str = "force",
-        max_force: float | None = None,
-        max_voltage: float | None = None,
-        dt: float = 0.001,
-        control_period: float = 0.01,
-        episode_duration: float = 10.0,
-        rail_limits=(-2.0, 4.0),
-        target: float | None = None,
-        reward_fn=None,
-        render_mode: str | None = None,
-        scenario: str | Scenario = "default",
-        wind=None,
-        sensor=None,
-        rate_limit: float | None = None,
-    ):
-        if not isinstance(params, CraneParams):
-            raise ValueError(f"params must be a CraneParams, got {type(params).__name__}")
-        self.scenario = get_scenario(scenario)
-        self.base_params = params  # the centre of a scenario's plant draws
-        self.params = params
-        self.nominal_params = params if nominal_params is None else nominal_params
-        if not isinstance(self.nominal_params, CraneParams):
-            raise ValueError(
-                f"nominal_params must be a CraneParams, got {type(self.nominal_params).__name__}"
-            )
-        self.perturbed = bool(perturbed)
-        self.friction = self.perturbed if friction is None else bool(friction)
-        self.matched_disturbance = self._default_matched(matched_disturbance)
-        self.unmatched_disturbance = self._default_unmatched(unmatched_disturbance)
-        self.wind = scenario_wind(self.scenario, wind)
-        self.sensor = scenario_sensor(self.scenario, sensor)
-        limit = max_force if action_mode == "force" else max_voltage
-        if limit is not None:
-            name = "max_force" if action_mode == "force" else "max_voltage"
-            validate_positive("DPCraneEnv", name, limit)
-        if rate_limit is None:
-            rate_limit = self.scenario.rate_limit
-        else:
-            validate_positive("DPCraneEnv", "rate_limit", rate_limit)
-        self.actuator = Actuator(action_mode, limit, rate_limit)
-        self.force_scale = (
-            self.actuator.limit
-            if action_mode == "force"
-            else (self.actuator.limit * params.voltage_gain)
-        )
-        self.dt, self.n_substeps = self._validate_timing(dt, control_period)
-        self.control_period = self.dt * self.n_substeps
-        validate_positive("DPCraneEnv", "episode_duration", episode_duration)
-        self.episode_duration = float(episode_duration)
-        self.max_substeps = int(round(self.episode_duration / self.dt))
-        self.constraints = ConstraintMonitor(rail_limits)
-        self._default_target = self._check_target(
-            self.scenario.target if target is None else target
-        )
-        self._check_scenario_start()
-        self.reference = StepReference(self._default_target)
-        self.reward_fn = QuadraticCost() if reward_fn is None else reward_fn
+    def __init__(self, params: CraneParams = TABLE2, *, render_mode: str | None = None, **kwargs):
+        config = CraneConfig.from_named_kwargs("DPCraneEnv", params, kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
+        self.config = config
         self.render_mode = render_mode
-        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self.control_period))}
-        self.coefs = physics.coefficients(
-            params, friction=self.friction, voltage_input=self.actuator.voltage_input
-        )
-
+        self.metadata = {**type(self).metadata, "render_fps": config.render_fps}
+        self._expose(config)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
-        bound = observation_bounds(self.constraints.rail_limits, self.nominal_params)
+        bound = config.observation_bounds()
         self.observation_space = spaces.Box(-bound, bound, dtype=np.float32)
+        self.book = EpisodeBook(config, 1, [config.params])
+        self._unmatched = HeldUnmatched(
+            config.unmatched_disturbance, config.dt, config.max_substeps + config.n_substeps
+        )
+        self._listeners: list[SubstepListener] = []
         self._renderer = None
-        self._state = np.zeros(6)
-        self._measured = self._state
-        self._plant_info = self._plant_dict(self.params)
-        self._last_wind = 0.0
-        self._substep = 0
-        self._unmatched_cache = (None, ())  # (disturbance, grid cell) -> held floats
-        self._last_force = 0.0
-        self._last_input = 0.0
-        self._last_friction = 0.0
-        self._last_matched = 0.0
-        self._last_unmatched = np.zeros(3)
+        self._spec = None
 
-    # Construction helpers -------------------------------------------------
-    def _default_matched(self, disturbance):
-        if disturbance is not None:
-            return disturbance
-        return PaperMatchedDisturbance() if self.perturbed else NoMatchedDisturbance()
+    def _expose(self, config: CraneConfig) -> None:
+        """The configuration's parts as attributes (what wrappers and controllers read)."""
+        self.base_params = self.params = config.params
+        self.nominal_params = config.nominal_params
+        self.perturbed, self.friction = config.perturbed, config.friction
+        self.matched_disturbance = config.matched_disturbance
+        self.unmatched_disturbance = config.unmatched_disturbance
+        self.wind, self.sensor = config.wind, config.sensor
+        self.actuator, self.constraints = config.actuator, config.constraints
+        self.reward_fn, self.scenario = config.reward_fn, config.scenario
+        self.dt, self.n_substeps = config.dt, config.n_substeps
+        self.control_period = config.control_period
+        self.episode_duration = config.episode_duration
+        self.max_substeps = config.max_substeps
+        self.force_scale = config.force_scale
+        self.coefs = config.coefficients(config.params)
 
-    def _default_unmatched(self, disturbance):
-        if disturbance is not None:
-            return disturbance
-        return UniformUnmatchedDisturbance() if self.perturbed else NoUnmatchedDisturbance()
+    # The horizon in steps, for wrappers that read env.spec (TimeAwareObservation).
+    @property
+    def spec(self):
+        return self._spec
 
-    def _check_scenario_start(self) -> None:
-        """The scenario's initial states must lie inside the constraints of this env."""
-        sc, monitor = self.scenario, self.constraints
-        owner = f"scenario {sc.name!r}"
-        if sc.initial_state is not None:
-            if monitor.reasons(np.array(sc.initial_state))[0]:
-                raise ValueError(
-                    f"{owner}: initial_state {list(sc.initial_state)} violates the constraints "
-                    f"(rail_limits={monitor.rail_limits}, |sway| < {monitor.sway_limit})"
-                )
-            return
-        # A random start may straddle a rail edge (it then terminates at once, which
-        # tests use); its centre must lie on the rail and its sways inside the limit.
-        lo, hi = monitor.rail_limits
-        spread = sc.initial_spread
-        if not lo <= sc.initial_center <= hi:
-            raise ValueError(
-                f"{owner}: initial_center ({sc.initial_center}) must lie on the rail [{lo}, {hi}] m"
-            )
-        if max(spread[2], spread[4]) >= monitor.sway_limit:
-            raise ValueError(
-                f"{owner}: initial_spread of the sway angles must be < {monitor.sway_limit} rad, "
-                f"got {spread[2]}, {spread[4]}"
-            )
-
-    @staticmethod
-    def _plant_dict(params: CraneParams) -> dict[str, float]:
-        return {name: float(value) for name, value in params.as_dict().items()}
-
-    def make_reference(self, start: float, target: float):
-        """The scenario's ``X^d(t)`` from cart position ``start`` to ``target``."""
-        if self.scenario.reference == "s-curve":
-            return QuinticReference(start, target, self.scenario.move_duration)
-        return StepReference(target)
-
-    @staticmethod
-    def _validate_timing(dt, control_period):
-        validate_positive("DPCraneEnv", "dt", dt)
-        validate_positive("DPCraneEnv", "control_period", control_period)
-        ratio = control_period / dt
-        n = int(round(ratio))
-        if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-            raise ValueError(
-                f"DPCraneEnv.control_period ({control_period}) must be a positive integer "
-                f"multiple of dt ({dt})"
-            )
-        return float(dt), n
+    @spec.setter
+    def spec(self, value) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = dataclasses.replace(value, max_episode_steps=self.config.max_episode_steps)
+        self._spec = value
 
     # Public read-only views -----------------------------------------------
     @property
     def state(self) -> np.ndarray:
         """The true 6-state ``[x, x', th_h, th_h', th_p, th_p']`` (a copy)."""
-        return self._state.copy()
+        return self.book.state[0].copy()
 
     @property
     def measured_state(self) -> np.ndarray:
         """What the sensor reads now (the true state under a perfect sensor; a copy)."""
-        return self._measured.copy()
+        return self.book.measured[0].copy()
 
     @property
     def time(self) -> float:
-        return self._substep * self.dt
+        return float(self.book.substep[0]) * self.dt
 
     @property
     def target(self) -> float:
-        return self.reference.target
+        return float(self.book.reference.target[0])
+
+    def reference_state(self, t: float | None = None) -> np.ndarray:
+        """``X^d`` at time ``t`` (default: now), shape ``(6,)``."""
+        return self.book.reference_state(self.time if t is None else t)[0]
+
+    def force_of_input(self, u, v):
+        """The cart force [N] that input ``u`` gives at cart speed ``v`` on this episode's plant."""
+        return self.actuator.force_from_input(self.params, u, v)
+
+    # Substep listeners ------------------------------------------------------
+    def add_substep_listener(self, listener: SubstepListener) -> None:
+        """Call ``listener(state, applied_input, t, unmatched)`` at every substep."""
+        if not callable(listener):
+            raise ValueError(f"a substep listener must be callable, got {listener!r}")
+        self._listeners.append(listener)
+
+    def remove_substep_listener(self, listener: SubstepListener) -> None:
+        self._listeners.remove(listener)
 
     # Gymnasium API --------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"initial_state", "target"}
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; allowed: 'initial_state', 'target'"
-            )
-        target = self._check_target(options.get("target", self._default_target))
-        # Draw order (documented in the class docstring): initial state from
-        # np_random, child streams spawned from it, plant, then the streams' resets.
-        self._state = self._initial_state(options.get("initial_state"))
-        plant_rng, wind_rng, sensor_rng, unmatched_rng = episode_streams(self.np_random)
-        self._draw_plant(plant_rng)
-        self.reference = self.make_reference(float(self._state[0]), target)
-        self._substep = 0
-        self._last_force = self._last_input = self._last_friction = 0.0
-        self.unmatched_disturbance.reset([unmatched_rng])
-        self._unmatched_cache = (None, ())
-        self._last_matched = float(self.matched_disturbance.force(0.0))
-        self._last_unmatched = np.zeros(3)
-        self._last_wind = 0.0
+        book = self.book
+        targets, initial = book.check_reset_options(dict(options or {}), vector=False)
+        wind_rngs, sensor_rngs, unmatched_rngs = book.start(
+            _ONE, [self.np_random], targets, initial
+        )
+        if self.config.randomised_plant:
+            self.params = book.plants[0]
+            self.coefs = self.config.coefficients(self.params)
+        self.unmatched_disturbance.reset(unmatched_rngs)
+        self._unmatched.forget()
         if self.wind is not None:
-            self.wind.reset([wind_rng])
+            self.wind.reset(wind_rngs)
         if self.sensor is not None:
-            self.sensor.reset([sensor_rng], self._state[None])
-        self._measured = self._state  # the sensor starts at the true initial state
+            self.sensor.reset(sensor_rngs, book.state)
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._info()
 
-    def _check_target(self, target) -> float:
-        lo, hi = self.constraints.rail_limits
-        t = float(target)
-        if not (lo <= t <= hi):
-            raise ValueError(f"target must lie on the rail [{lo}, {hi}] m, got {target!r}")
-        return t
-
-    def _draw_plant(self, rng: np.random.Generator) -> None:
-        ranges = self.scenario.parameter_ranges
-        if ranges is None:
-            return
-        self.params = ranges.sample(self.base_params, rng)
-        self.coefs = physics.coefficients(
-            self.params, friction=self.friction, voltage_input=self.actuator.voltage_input
-        )
-        self._plant_info = self._plant_dict(self.params)
-
-    def _initial_state(self, initial_state) -> np.ndarray:
-        if initial_state is None:
-            return self.scenario.draw_initial_state(self.np_random)
-        s = np.asarray(initial_state, dtype=np.float64)
-        if s.shape != (6,) or not np.isfinite(s).all():
-            raise ValueError(
-                f"options['initial_state'] must be 6 finite floats, got {initial_state!r}"
-            )
-        if self.constraints.reasons(s)[0]:
-            raise ValueError(f"options['initial_state'] violates the constraints: {s.tolist()}")
-        return s.copy()
-
     def step(self, action):
-        u = float(self.actuator.input_from_action(self._check_action(action))[0])
+        a = checked_actions(action, 1, 1, single=True)[0]
+        u = float(self.actuator.input_from_action(a)[0])
         return self._advance(None, u)
-
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action)
-        real = np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)
-        if not real:  # complex would silently lose its imaginary part in astype
-            raise ValueError(f"action must be real and numeric, got dtype {a.dtype}")
-        if a.size != 1 or a.ndim > 1:
-            raise ValueError(f"action must have shape (1,), got shape {a.shape}")
-        a = a.astype(np.float64).reshape(1)
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        return a
 
     def step_with(self, input_fn: InputFn):
         """Advance one control period, asking ``input_fn(state, t)`` for the physical
-        input (force [N] or voltage [V]) at every substep. Used by wrappers that run
-        a controller at the substep rate; ``step`` holds one input over the period.
+        input (force [N] or voltage [V]) at every substep. Used by envs that run a
+        controller at the substep rate; ``step`` holds one input over the period.
         ``state`` is the *measured* state (the true one under a perfect sensor).
         Inputs are saturated at the actuator limit (and rate limited, if the
         actuator has a rate limit); a non-finite input raises ``ValueError`` before
@@ -580,44 +351,46 @@ class DPCraneEnv(gym.Env):
     def _advance(self, input_fn: InputFn | None, held: float | None):
         """One control period driven by ``input_fn``, or by the ``held`` input when it is None."""
         diverged = self._integrate(input_fn, held)
-        reasons = self.constraints.reasons(self._state, np.array([diverged]))
-        reason = reasons[0]
-        terminated = bool(reason)
-        truncated = (not terminated) and self._substep >= self.max_substeps
+        reasons, terminated, truncated = self.book.outcome(_ONE, np.array([diverged]))
         obs = self._observation()
-        reward = float(self._reward())
+        reward = float(self.book.rewards()[0])
         info = self._info()
-        if terminated:
-            info["termination_reason"] = reason
+        if terminated[0]:
+            info["termination_reason"] = reasons[0]
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, truncated, info
+        return obs, reward, bool(terminated[0]), bool(truncated[0]), info
 
     def _integrate(self, input_fn: InputFn | None, held: float | None = None) -> bool:
-        """Run ``n_substeps`` RK4 substeps in place; ``True`` if the state diverged."""
-        state = tuple(float(s) for s in self._state)
+        """Run ``n_substeps`` RK4 substeps; ``True`` if the state diverged."""
+        book = self.book
+        state = tuple(book.state[0].tolist())
         c, dt = self.coefs, self.dt
         matched = self.matched_disturbance.force
         wind, sensor, actuator = self.wind, self.sensor, self.actuator
+        listeners = self._listeners
         max_change = actuator.max_change(dt)
         diverged = False
-        u, unmatched, wind_force = self._last_input, tuple(self._last_unmatched), self._last_wind
-        measured = self._measured
+        substep = int(book.substep[0])
+        u = float(book.last_input[0])
+        unmatched, wind_force = tuple(book.last_unmatched[0].tolist()), float(book.last_wind[0])
+        measured = book.measured[0].copy()
         command = u
-        if input_fn is None:  # step(): one held input, checked by _check_action
+        if input_fn is None:  # step(): one held input, already checked
             command = actuator.saturate(held)
         for _ in range(self.n_substeps):
-            t = self._substep * dt
+            t = substep * dt
             if input_fn is not None:
                 seen = np.array(state) if sensor is None else measured.copy()
                 command = float(input_fn(seen, t))
                 if not math.isfinite(command):
-                    self._state = np.array(state)  # keep state and time consistent
-                    self._measured = self._state if sensor is None else measured
+                    self._store(state, measured, substep)  # keep state and time consistent
                     raise ValueError(f"input_fn returned a non-finite input {command} at t={t}")
                 command = actuator.saturate(command)
             u = command if max_change is None else actuator.rate_limited(command, u, max_change)
-            unmatched = self._unmatched_at(t)
+            unmatched = self._unmatched.at_time(t)
+            for listener in listeners:
+                listener(np.array(state), u, t, np.array(unmatched))
             if wind is None:
                 new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
             else:  # the gust force is held over the substep, like the unmatched draw
@@ -627,69 +400,36 @@ class DPCraneEnv(gym.Env):
                 diverged = True  # keep the last finite state
                 break
             state = new
-            self._substep += 1
+            substep += 1
             if sensor is not None:
                 measured = sensor.measure(np.array(state)[None])[0]
-        self._state = np.array(state)
-        self._measured = self._state if sensor is None else measured
+        self._store(state, measured, substep)
         self._record_inputs(u, unmatched, wind_force)
         return diverged
 
-    def _unmatched_at(self, t: float) -> tuple:
-        """The held unmatched accelerations as floats: one ``sample`` per grid cell for
-        the library's own disturbances (constant within a cell), else every substep."""
-        disturbance = self.unmatched_disturbance
-        own = type(disturbance).sample in _CELL_CONSTANT_SAMPLES
-        key = (disturbance, disturbance.cell_of(t)) if own else None
-        if key is None or key != self._unmatched_cache[0]:
-            self._unmatched_cache = (key, tuple(disturbance.sample(t)[0].tolist()))
-        return self._unmatched_cache[1]
+    def _store(self, state, measured, substep: int) -> None:
+        book = self.book
+        book.state[0] = state
+        book.measured[0] = state if self.sensor is None else measured
+        book.substep[0] = substep
+        book.version += 1
 
     def _record_inputs(self, u, unmatched, wind_force=0.0) -> None:
         """Input-side signals at the end of the period, for ``info``."""
-        v = self._state[1]
-        self._last_input = u
-        self._last_force = float(self.actuator.force_from_input(self.params, u, v))
-        self._last_friction = float(physics.friction_force(math, self.coefs, v))
-        self._last_matched = float(self.matched_disturbance.force(self.time))
-        self._last_unmatched = np.array(unmatched, dtype=np.float64)
-        self._last_wind = float(wind_force)
+        book = self.book
+        v = float(book.state[0, 1])
+        book.last_input[0] = u
+        book.last_force[0] = self.actuator.force_from_input(self.params, u, v)
+        book.last_friction[0] = physics.friction_force(math, self.coefs, v)
+        book.last_matched[0] = self.matched_disturbance.force(self.time)
+        book.last_unmatched[0] = unmatched
+        book.last_wind[0] = wind_force
 
     def _observation(self) -> np.ndarray:
-        ref = self.reference.state(self.time)[None]
-        obs = build_observation(
-            self._measured[None],
-            ref,
-            np.array([self._last_force]),
-            self.nominal_params,
-            self.force_scale,
-        )[0]
-        high = self.observation_space.high
-        return np.clip(obs.astype(np.float32), -high, high)
-
-    def _reward(self) -> float:
-        e = self._state - self.reference.state(self.time)
-        return self.reward_fn(
-            e[0], self._state[2], self._state[4], self._last_force / self.force_scale
-        )
+        return self.book.observations()[0]
 
     def _info(self) -> dict[str, Any]:
-        return {
-            "state": self._state.copy(),
-            "time": self.time,
-            "target": self.reference.target,
-            "force": self._last_force,
-            "input": self._last_input,
-            "friction": self._last_friction,
-            "disturbance": {
-                "matched": self._last_matched,
-                "unmatched": self._last_unmatched.copy(),
-                "wind": self._last_wind,
-            },
-            "reference": self.reference.state(self.time),
-            "measured_state": self._measured.copy(),
-            "plant": dict(self._plant_info),
-        }
+        return scalar_info(self.book.info_rows())
 
     # Rendering ------------------------------------------------------------
     def render(self):
@@ -702,9 +442,7 @@ class DPCraneEnv(gym.Env):
             self._renderer = CraneRenderer(
                 self.render_mode, self.metadata["render_fps"], self.constraints.rail_limits
             )
-        return self._renderer.draw(
-            self._state, self.reference.target, self.nominal_params, self.time
-        )
+        return self._renderer.draw(self.book.state[0], self.target, self.nominal_params, self.time)
 
     def close(self):
         if self._renderer is not None:

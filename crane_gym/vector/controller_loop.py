@@ -1,13 +1,12 @@
 """Native vector versions of ``DPCraneResidual-v0`` and ``DPCraneTuning-v0``.
 
-One batched paper controller (``baselines``, ``(N,)`` internals) runs at every
-1 ms substep of all ``N`` cranes, through :meth:`DPCraneVectorEnv.step_with`. The
-per-step pieces are the scalar wrappers' own batched helpers
-(:func:`~crane_gym.wrappers.core.internal_features`,
-:func:`~crane_gym.wrappers.core.residual_force`,
-:class:`~crane_gym.wrappers.core.TuningSpec`), so observations, rewards and
-infos equal ``N`` scalar :class:`~crane_gym.wrappers.ResidualAction` /
-:class:`~crane_gym.wrappers.GainTuning` envs (``tests/test_vector.py``).
+One batched controller (any :class:`~crane_gym.protocols.Controller` of ``N``
+instances) runs at every 1 ms substep of all ``N`` cranes. The per-step pieces are
+the scalar envs' own batched helpers (:mod:`crane_gym.envs.features`), so
+observations, rewards and infos equal ``N`` scalar
+:class:`~crane_gym.envs.DPCraneResidualEnv` / :class:`~crane_gym.envs.DPCraneTuningEnv`
+envs (``tests/test_vector.py``). The registered ids build the paper's controllers by
+name through ``baselines.envs``.
 
 One documented difference: when an instance diverges (``"non_finite_state"``)
 mid-period, the scalar env stops calling its controller, while the batched
@@ -22,77 +21,65 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector.utils import batch_space
 
-from ..wrappers.core import INTERNAL_BOUNDS, TuningSpec, internal_features, residual_force
+from ..envs.controller_loop import check_controller, controller_info
+from ..envs.features import INTERNAL_BOUNDS, TuningSpec, internal_features, residual_force
+from ..episodes import checked_actions, vector_info
+from ..params import validate_positive
+from ..protocols import Controller
 from .dp_crane import DPCraneVectorEnv
 
-__all__ = [
-    "ControllerLoopVectorEnv",
-    "GainTuningVectorEnv",
-    "ResidualActionVectorEnv",
-    "make_residual_vector",
-    "make_tuning_vector",
-]
+__all__ = ["ControllerLoopVectorEnv", "DPCraneResidualVectorEnv", "DPCraneTuningVectorEnv"]
 
 
 class ControllerLoopVectorEnv(DPCraneVectorEnv):
     """Base class: a batched controller computes the force at every substep.
 
-    Subclasses define the action space, ``_extra_columns``/``_extra_observation``
-    and ``step``, which calls :meth:`_run_step` with ``force_fn(baseline) -> applied``.
+    Subclasses define the action space, the extra observation columns
+    (``extra_names``, ``_extra_observation``) and ``step``, which calls
+    :meth:`_run_step` with ``force_fn(baseline) -> applied``.
     """
 
     def __init__(
         self,
         num_envs: int = 1,
         *,
-        baseline: str = "nsstc",
-        controller_kwargs: dict | None = None,
+        controller: Controller,
+        extra_names=(),
+        action_size: int = 1,
         **env_kwargs: Any,
     ):
-        from baselines import make_controller
-
         super().__init__(num_envs, **env_kwargs)
-        self.controller = make_controller(
-            baseline,
-            nominal_params=self.nominal_params,
-            dt=self.dt,
-            num_envs=self.num_envs,
-            **dict(controller_kwargs or {}),
-        )
+        self.controller = check_controller(controller, self.dt, self.num_envs)
+        self.extra_names = tuple(extra_names)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
+        base = self.single_observation_space.high
+        extra = np.ones(len(self.extra_names), dtype=np.float32)
+        high = np.concatenate([base, INTERNAL_BOUNDS, extra]).astype(np.float32)
+        self._set_spaces(spaces.Box(-high, high, dtype=np.float32))
         self._last_baseline = np.zeros(self.num_envs)
         self._last_applied = np.zeros(self.num_envs)
         self._pending_evaluation = None
-        self._integrating = np.ones(self.num_envs, dtype=bool)
-        self._set_observation_space()
-
-    # Spaces ---------------------------------------------------------------
-    def _extra_columns(self) -> int:
-        return 0
-
-    def _set_observation_space(self) -> None:
-        base = self._template.observation_space
-        high = np.concatenate(
-            [base.high, INTERNAL_BOUNDS, np.ones(self._extra_columns(), dtype=np.float32)]
-        ).astype(np.float32)
-        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._names = np.full(self.num_envs, controller.NAME, dtype=object)
 
     # Episode hooks ----------------------------------------------------------
     def _on_reset(self, mask: np.ndarray) -> None:
-        if not hasattr(self, "controller"):
-            return  # the base constructor does not reset
         everyone = bool(mask.all())
-        self.controller.reset(self._measured, self.reference_state(), None if everyone else mask)
+        book = self.book
+        self.controller.reset(book.measured, book.reference_state(), None if everyone else mask)
         self._last_baseline[mask] = 0.0
         self._last_applied[mask] = 0.0
 
     # Stepping -------------------------------------------------------------
     def _run_step(self, force_fn, stepping: np.ndarray):
-        ctrl, actuator, nominal = self.controller, self.actuator, self.nominal_params
-        moving = self.scenario.reference == "s-curve"
-        step_reference = None if moving else self.reference_state()  # constant in the step
+        ctrl, actuator, nominal, book = (
+            self.controller,
+            self.actuator,
+            self.nominal_params,
+            self.book,
+        )
+        moving = book.reference.moving
+        step_reference = None if moving else book.reference_state()  # constant in the step
 
         # The last observation evaluated the controller at this very state: reuse it
         # for the first substep unless something changed since (gains, a reset, ...).
@@ -101,35 +88,30 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             pending is not None
             and pending[0] is ctrl
             and pending[1] == ctrl.generation
-            and pending[2] is self._measured
+            and pending[2] == book.version
         ]
 
-        def input_fn(state: np.ndarray, t: np.ndarray) -> np.ndarray:
+        def substep_input(state: np.ndarray, t: np.ndarray, running: np.ndarray):
             # ``state`` is the measured state; X^d(t) and its feed-forward per substep.
             evaluation = pending[3] if first[0] else None
             first[0] = False
             if moving:
-                reference = self.reference_state(t)
-                rate = self.reference_rate(reference, t)
-                baseline = ctrl.compute(state, reference, rate, evaluation=evaluation)
+                baseline = ctrl.compute(
+                    state, book.reference_state(t), book.reference_rate(t), evaluation=evaluation
+                )
             else:
                 baseline = ctrl.compute(state, step_reference, evaluation=evaluation)
             applied = force_fn(baseline)
             # Record only running instances, as a scalar env stops at divergence.
-            running = self._integrating
             if running.all():
                 self._last_baseline, self._last_applied = baseline, applied
             else:
                 self._last_baseline = np.where(running, baseline, self._last_baseline)
                 self._last_applied = np.where(running, applied, self._last_applied)
-            return actuator.input_from_force(nominal, applied, state[:, 1])
+            # The controller's trig of this (true) state serves the integrator's first stage.
+            return actuator.input_from_force(nominal, applied, state[:, 1]), ctrl.trig
 
-        with np.errstate(over="ignore", invalid="ignore"):
-            diverged = self._integrate(None, input_fn, stepping)
-        return self._finish_step(stepping, diverged)
-
-    def _trig_of_input_state(self):
-        return self.controller.trig  # its evaluation of this substep's (true) state
+        return self._run_period(stepping, substep_input)
 
     def step_with(self, input_fn):
         raise NotImplementedError(
@@ -139,12 +121,10 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
     # Observation and info ---------------------------------------------------
     def _observations(self) -> np.ndarray:
         crane_obs = super()._observations()
-        reference = self.reference_state()
-        rate = self.reference_rate(reference, self.time)
-        ev = self.controller.evaluate(self._measured, reference, rate)
-        c = self.controller
-        self._pending_evaluation = (c, c.generation, self._measured, ev)
-        extra = internal_features(ev.xi, ev.w, ev.force, self.force_scale)
+        book, c = self.book, self.controller
+        ev = c.evaluate(book.measured, book.reference_state(), book.reference_rate(book.time))
+        self._pending_evaluation = (c, c.generation, book.version, ev)
+        extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
         out = np.concatenate(parts, axis=1).astype(np.float32)
         space = self.single_observation_space
@@ -155,131 +135,74 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
 
     def _infos(self, mask, terminated, reasons) -> dict[str, Any]:
         info = super()._infos(mask, terminated, reasons)
-        c = self.controller
-        values = {
-            "xi": c.xi,
-            "w": c.w,
-            "u_eq": c.u_eq,
-            "u_sw": c.u_sw,
-            "baseline_force": self._last_baseline,
-            "applied_force": self._last_applied,
-            **{name: getattr(c, name) for name in c.TUNABLES},
-            **self._extra_info(),
+        rows = {
+            "name": self._names,
+            **controller_info(self.controller, self._last_baseline, self._last_applied),
         }
-        hidden = None if mask.all() else ~mask
-        if getattr(self, "_names", (None,))[0] != c.NAME:  # object arrays are slow to build
-            self._names = (c.NAME, np.full(self.num_envs, c.NAME, dtype=object))
-        names = self._names[1].copy()
-        if hidden is not None:
-            names[hidden] = None
-        controller = {"name": names, "_name": mask.copy()}
-        for key, value in values.items():
-            value = np.array(value, dtype=np.float64)
-            if hidden is not None:
-                value[hidden] = 0.0
-            controller[key], controller[f"_{key}"] = value, mask.copy()
-        info["controller"], info["_controller"] = controller, mask.copy()
+        rows.update(self._extra_info(reasons is not None))
+        info["controller"], info["_controller"] = vector_info(rows, mask), mask.copy()
         return info
 
-    def _extra_info(self) -> dict[str, np.ndarray]:
+    def _extra_info(self, stepped: bool) -> dict[str, np.ndarray]:
         return {}
 
 
-class ResidualActionVectorEnv(ControllerLoopVectorEnv):
-    """``N`` :class:`~crane_gym.wrappers.ResidualAction` envs: the agent adds a held
-    residual ``residual_scale * max_force * a`` to the baseline force (same docs)."""
+class DPCraneResidualVectorEnv(ControllerLoopVectorEnv):
+    """``N`` :class:`~crane_gym.envs.DPCraneResidualEnv` envs: the agent adds a held
+    residual ``residual_scale * max_force * a`` to the controller's force (same docs)."""
 
     def __init__(self, num_envs: int = 1, *, residual_scale: float = 0.2, **kwargs: Any):
-        from ..params import validate_positive
-
-        validate_positive("ResidualAction", "residual_scale", residual_scale)
+        validate_positive("DPCraneResidualEnv", "residual_scale", residual_scale)
         super().__init__(num_envs, **kwargs)
         self.residual_scale = float(residual_scale)
         self.max_residual = self.residual_scale * self.force_scale
         self._residual = np.zeros(self.num_envs)
-        self._residual_rows = np.zeros(self.num_envs, dtype=bool)
 
     def step(self, actions):
         stepping = self._begin_step()
-        a = self._checked_actions(actions, stepping, 1)
+        a = checked_actions(actions, self.num_envs, 1, stepping)
         residual = residual_force(a, self.max_residual)
         self._residual = np.where(stepping, residual, 0.0)
         return self._run_step(lambda f: f + residual, stepping)
 
-    def _infos(self, mask, terminated, reasons) -> dict[str, Any]:
-        info = super()._infos(mask, terminated, reasons)
-        if reasons is not None:  # step infos only (reset infos have no reasons), as the scalar env
-            info["controller"]["residual_force"] = np.where(mask, self._residual, 0.0)
-            info["controller"]["_residual_force"] = mask.copy()
-        return info
+    def _extra_info(self, stepped: bool) -> dict[str, np.ndarray]:
+        # Step infos only (reset infos have none), as the scalar env.
+        return {"residual_force": self._residual} if stepped else {}
 
 
-class GainTuningVectorEnv(ControllerLoopVectorEnv):
-    """``N`` :class:`~crane_gym.wrappers.GainTuning` envs: each step's action sets the
+class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
+    """``N`` :class:`~crane_gym.envs.DPCraneTuningEnv` envs: each step's action sets the
     controller gains of its instance (same docs, ranges and validation)."""
 
-    def __init__(self, num_envs: int = 1, *, tunables=("theta", "gamma"), ranges=None, **kwargs):
-        super().__init__(num_envs, **kwargs)
-        self.tuning = TuningSpec.build(self.controller.TUNABLES, tunables, ranges)
-        self._set_observation_space()
-        self.single_action_space = spaces.Box(-1.0, 1.0, (self.tuning.size,), dtype=np.float32)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-        defaults = {n: getattr(self.controller.params, n) for n in self.tuning.names}
-        self.default_gains = self.tuning.clip(defaults)
-
-    def _extra_columns(self) -> int:
-        return self.tuning.size if hasattr(self, "tuning") else 0
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        controller: Controller,
+        tunables=("theta", "gamma"),
+        ranges=None,
+        **kwargs,
+    ):
+        tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
+        extra = [f"{n}_fraction" for n in tuning.names]
+        super().__init__(
+            num_envs, controller=controller, extra_names=extra, action_size=tuning.size, **kwargs
+        )
+        self.tuning = tuning
+        defaults = {n: getattr(self.controller.params, n) for n in tuning.names}
+        self.default_gains = tuning.clip(defaults)
 
     def _on_reset(self, mask: np.ndarray) -> None:
         super()._on_reset(mask)
-        if hasattr(self, "default_gains"):
-            self.controller.set_tunables(mask=mask, **self.default_gains)
+        self.controller.set_tunables(mask=mask, **self.default_gains)
 
     def _extra_observation(self) -> np.ndarray:
-        if not hasattr(self, "tuning"):
-            return super()._extra_observation()
         current = {n: getattr(self.controller, n) for n in self.tuning.names}
         return self.tuning.normalized(current).astype(np.float32)
 
     def step(self, actions):
         stepping = self._begin_step()
-        a = self._checked_actions(actions, stepping, self.tuning.size)
+        a = checked_actions(actions, self.num_envs, self.tuning.size, stepping)
         values = self.tuning.values(a)
         self.controller.set_tunables(mask=stepping, **{n: v[stepping] for n, v in values.items()})
         return self._run_step(lambda f: f, stepping)
-
-
-def make_residual_vector(
-    num_envs: int = 1,
-    baseline: str = "nsstc",
-    residual_scale: float = 0.2,
-    controller_kwargs: dict | None = None,
-    **env_kwargs,
-) -> ResidualActionVectorEnv:
-    """``vector_entry_point`` of ``DPCraneResidual-v0`` (kwargs as ``make_residual_env``)."""
-    return ResidualActionVectorEnv(
-        num_envs,
-        baseline=baseline,
-        residual_scale=residual_scale,
-        controller_kwargs=controller_kwargs,
-        **env_kwargs,
-    )
-
-
-def make_tuning_vector(
-    num_envs: int = 1,
-    baseline: str = "nsstc",
-    tunables=("theta", "gamma"),
-    ranges: dict | None = None,
-    controller_kwargs: dict | None = None,
-    **env_kwargs,
-) -> GainTuningVectorEnv:
-    """``vector_entry_point`` of ``DPCraneTuning-v0`` (kwargs as ``make_tuning_env``)."""
-    return GainTuningVectorEnv(
-        num_envs,
-        baseline=baseline,
-        tunables=tunables,
-        ranges=ranges,
-        controller_kwargs=controller_kwargs,
-        **env_kwargs,
-    )

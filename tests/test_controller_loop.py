@@ -1,4 +1,4 @@
-"""Residual-action and gain-tuning envs (crane_gym/wrappers/)."""
+"""Residual-action and gain-tuning envs (crane_gym/envs/controller_loop.py)."""
 
 from __future__ import annotations
 
@@ -12,15 +12,14 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import crane_gym  # noqa: F401  (registers the envs)
 from baselines import ISMC, MSTC, NSSTC, make_controller
-from crane_gym.envs.dp_crane import PAPER_NONZERO_STATE, DPCraneEnv
-from crane_gym.wrappers import (
-    GainTuning,
-    ResidualAction,
+from crane_gym.envs import PAPER_NONZERO_STATE, DPCraneEnv, DPCraneResidualEnv, DPCraneTuningEnv
+from crane_gym.envs.features import (
+    INTERNAL_BOUNDS,
+    XI_SCALE,
     TuningSpec,
     internal_features,
     residual_force,
 )
-from crane_gym.wrappers.core import INTERNAL_BOUNDS, XI_SCALE
 
 OPTIONS = {"initial_state": list(PAPER_NONZERO_STATE), "target": 1.0}
 
@@ -30,11 +29,11 @@ def _baseline_alone(name, steps, seed=0):
     env = DPCraneEnv()
     env.reset(seed=seed, options=OPTIONS)
     ctrl = make_controller(name)
-    ctrl.reset(env.state[None], env.reference.state(0.0)[None])
+    ctrl.reset(env.state[None], env.reference_state(0.0)[None])
     out = []
     for _ in range(steps):
         obs, reward, *_ = env.step_with(
-            lambda s, t: ctrl.compute(s[None], env.reference.state(t)[None])[0]
+            lambda s, t: ctrl.compute(s[None], env.reference_state(t)[None])[0]
         )
         out.append((env.state, obs, reward))
     return out
@@ -55,7 +54,7 @@ def test_zero_residual_reproduces_the_baseline_alone(name):
 
 
 def test_residual_is_added_to_the_baseline_force():
-    env = ResidualAction(DPCraneEnv(), "nsstc", residual_scale=0.1)
+    env = DPCraneResidualEnv(DPCraneEnv(), make_controller("nsstc"), residual_scale=0.1)
     env.reset(seed=0, options=OPTIONS)
     _, _, _, _, info = env.step(np.array([0.5], dtype=np.float32))
     c = info["controller"]
@@ -87,7 +86,7 @@ def test_tuning_action_sets_theta_and_gamma_and_changes_the_force():
 
 
 def test_tuning_resets_gains_and_controller_state():
-    env = GainTuning(DPCraneEnv(), "nsstc", tunables=("theta", "gamma", "lambda2"))
+    env = DPCraneTuningEnv(DPCraneEnv(), make_controller("nsstc"), tunables=("theta", "gamma", "lambda2"))
     obs0, _ = env.reset(seed=1, options=OPTIONS)
     for _ in range(5):
         env.step(np.ones(3, dtype=np.float32))
@@ -117,9 +116,9 @@ def test_bad_kwargs_get_clear_errors():
     with pytest.raises(ValueError, match="unknown controller"):
         gym.make("DPCraneResidual-v0", baseline="pid")
     with pytest.raises(ValueError, match="dt"):
-        ResidualAction(DPCraneEnv(), make_controller("nsstc", dt=0.002))
+        DPCraneResidualEnv(DPCraneEnv(), make_controller("nsstc", dt=0.002))
     with pytest.raises(ValueError, match="DPCraneEnv"):
-        ResidualAction(gym.make("CartPole-v1"), "nsstc")
+        DPCraneResidualEnv(gym.make("CartPole-v1"), make_controller("nsstc"))
 
 
 def test_kwargs_select_the_baseline_and_its_parameters():
@@ -142,12 +141,12 @@ def test_observation_appends_scaled_internals_at_the_current_state():
     obs, info = env.reset(seed=0, options=OPTIONS)
     assert env.observation_space.shape == (11,) and obs.dtype == np.float32
     crane, ctrl = env.unwrapped.env, env.unwrapped.controller
-    ev = ctrl.evaluate(crane.state[None], crane.reference.state(0.0)[None])
+    ev = ctrl.evaluate(crane.state[None], crane.reference_state(0.0)[None])
     assert obs[8] == 0.0 and obs[9] == 0.0  # xi(0) = 0, w(0) = 0
     assert obs[10] == pytest.approx(ev.force[0] / 250.0, rel=1e-6)
     for _ in range(30):
         obs, *_ = env.step(np.zeros(1))
-    ev = ctrl.evaluate(crane.state[None], crane.reference.state(crane.time)[None])
+    ev = ctrl.evaluate(crane.state[None], crane.reference_state(crane.time)[None])
     assert obs[8] == pytest.approx(ev.xi[0] / XI_SCALE, rel=1e-5) and obs[8] != 0.0
     assert env.observation_space.contains(obs)
 

@@ -3,7 +3,7 @@
 Saturation is the env's own (actions outside the ``Box`` are clipped, the physical
 input at ``max_force``/``max_voltage``). :class:`ActionRateLimit` adds the slew
 limit of a real drive at the agent's rate, in the style of gym-electric-motor's
-action processors; it composes with :mod:`crane_gym.wrappers.sensors` in any order.
+action processors; it composes with :mod:`crane_gym.wrappers.observation` in any order.
 A limit on the physical input at the 1 ms substep rate is a scenario's
 ``rate_limit`` (see :mod:`crane_gym.scenarios`).
 """

@@ -1,0 +1,190 @@
+"""Recording runs at the physics substep rate, through the envs' substep listeners.
+
+:class:`BatchRecord` is the one record type of the suite: ``N`` runs on the same
+1 kHz grid (the benchmark, the paper reproduction and the baselines' simulator all
+produce it), and :meth:`BatchRecord.trajectory` turns one run into a
+:class:`~crane_gym.metrics.Trajectory` for the frozen metrics.
+
+* :class:`BatchRecorder` listens to a native vector env (``N`` runs at once);
+* :class:`EpisodeRecorder` listens to a scalar env, one episode at a time.
+
+Both record the true state at each substep's start, the cart force applied over it
+(from the applied input and the episode's plant), the unmatched disturbance and,
+optionally, a controller's internals (``internals()`` returning ``(N,)`` arrays by
+name, read right after the substep's input was computed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .metrics import Trajectory
+
+__all__ = ["INTERNALS", "BatchRecord", "BatchRecorder", "EpisodeRecorder"]
+
+#: Controller internals a record keeps (NaN where no controller provides them).
+INTERNALS = ("xi", "w", "u_eq", "u_sw")
+
+
+@dataclass
+class BatchRecord:
+    """Per-substep record of ``N`` runs; rows are sampled at substep starts.
+
+    ``state`` is ``(N, T, 6)``; ``force`` and the controller internals ``(N, T)``
+    (``force`` as applied, after saturation); ``matched`` ``(T,)`` [N] and
+    ``unmatched`` ``(N, T, 3)``. ``end[i]`` is run ``i``'s number of valid samples
+    (NaN after it), ``terminated[i]`` whether it hit a constraint and ``reason[i]``
+    which one (``""`` if none). ``target`` is a float or ``(N,)``.
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    force: np.ndarray
+    xi: np.ndarray
+    w: np.ndarray
+    u_eq: np.ndarray
+    u_sw: np.ndarray
+    matched: np.ndarray
+    unmatched: np.ndarray
+    target: float | np.ndarray
+    terminated: np.ndarray
+    end: np.ndarray
+    reason: np.ndarray
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def num_runs(self) -> int:
+        return self.state.shape[0]
+
+    def target_of(self, i: int) -> float:
+        return float(np.broadcast_to(self.target, (self.num_runs,))[i])
+
+    def trajectory(self, i: int) -> Trajectory:
+        """Run ``i`` as a :class:`crane_gym.metrics.Trajectory` (valid samples only)."""
+        n = int(self.end[i])
+        xi = self.xi[i, :n]
+        return Trajectory(
+            self.t[:n],
+            self.state[i, :n],
+            self.force[i, :n],
+            self.target_of(i),
+            terminated=bool(self.terminated[i]),
+            xi=None if np.isnan(xi).all() else xi,
+            extras={"unmatched": self.unmatched[i, :n]},
+        )
+
+
+class BatchRecorder:
+    """Records the first ``substeps`` substeps of every instance of a vector env.
+
+    It listens from construction on; call :meth:`episode_end` after each env step
+    with its ``terminated | truncated`` flags and ``info`` so an instance stops
+    recording when its episode ends (what a NEXT_STEP autoreset does next is not
+    recorded), and :meth:`close` to stop listening.
+    """
+
+    def __init__(self, env, substeps: int, internals: Callable[[], dict] | None = None):
+        self.env = env
+        self.internals = internals
+        n, T = env.num_envs, int(substeps)
+        self.t = np.arange(T) * env.dt
+        self.state = np.full((n, T, 6), np.nan)
+        self.force = np.full((n, T), np.nan)
+        self.signals = {name: np.full((n, T), np.nan) for name in INTERNALS}
+        self.unmatched = np.full((n, T, 3), np.nan)
+        self.count = np.zeros(n, dtype=np.int64)
+        self.recording = np.ones(n, dtype=bool)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.reason = np.full(n, "", dtype=object)
+        self.target = env.target.copy()
+        env.add_substep_listener(self)
+
+    def __call__(self, state, u, t, unmatched, active) -> None:
+        rows = np.flatnonzero(active & self.recording & (self.count < self.t.size))
+        if rows.size == 0:
+            return
+        k = self.count[rows]
+        self.state[rows, k] = state[rows]
+        force = self.env.force_of_input(u, state[:, 1])
+        self.force[rows, k] = np.broadcast_to(force, u.shape)[rows]
+        self.unmatched[rows, k] = unmatched[rows]
+        if self.internals is not None:
+            for name, values in self.internals().items():
+                self.signals[name][rows, k] = np.asarray(values)[rows]
+        self.count[rows] += 1
+
+    def episode_end(self, done: np.ndarray, info: dict) -> None:
+        """Stop recording the instances whose episode just ended."""
+        ending = np.asarray(done, dtype=bool) & self.recording
+        if not ending.any():
+            return
+        reasons = info.get("termination_reason")
+        if reasons is not None:
+            hit = ending & info["_termination_reason"]
+            self.terminated |= hit
+            self.reason[hit] = reasons[hit]
+        self.recording &= ~ending
+
+    def close(self) -> None:
+        self.env.remove_substep_listener(self)
+
+    def record(self) -> BatchRecord:
+        """What was recorded, as a :class:`BatchRecord`."""
+        matched = np.asarray(self.env.matched_disturbance.force(self.t), dtype=np.float64)
+        return BatchRecord(
+            self.t,
+            self.state,
+            self.force,
+            *(self.signals[name] for name in INTERNALS),
+            np.broadcast_to(matched, self.t.shape).copy(),
+            self.unmatched,
+            self.target,
+            self.terminated.copy(),
+            self.count.copy(),
+            self.reason.copy(),
+        )
+
+
+class EpisodeRecorder:
+    """Records every substep of a scalar crane env's episodes (clear it per episode).
+
+    ``env`` is a ``DPCraneEnv`` or an env with ``add_substep_listener`` (the
+    controller-loop envs forward it to their crane).
+    """
+
+    def __init__(self, env, internals: Callable[[], dict] | None = None):
+        self.env = env
+        self.internals = internals
+        env.add_substep_listener(self)
+        self.clear()
+
+    def clear(self) -> None:
+        self.t, self.states, self.forces, self.unmatched = [], [], [], []
+        self.signals = {name: [] for name in INTERNALS}
+
+    def close(self) -> None:
+        self.env.remove_substep_listener(self)
+
+    def __call__(self, state, u, t, unmatched) -> None:
+        self.t.append(t)
+        self.states.append(state)
+        self.forces.append(float(self.env.force_of_input(u, state[1])))
+        self.unmatched.append(np.array(unmatched, dtype=np.float64))
+        if self.internals is not None:
+            for name, value in self.internals().items():
+                self.signals[name].append(float(np.asarray(value).reshape(-1)[0]))
+
+    def trajectory(self, target: float, terminated: bool) -> Trajectory:
+        xi = self.signals["xi"]
+        return Trajectory(
+            np.asarray(self.t),
+            np.asarray(self.states),
+            np.asarray(self.forces),
+            target,
+            terminated=terminated,
+            xi=np.asarray(xi) if xi else None,
+            extras={"unmatched": np.asarray(self.unmatched)},
+        )
