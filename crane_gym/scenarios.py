@@ -17,13 +17,60 @@ from .disturbances import DrydenGustWind
 from .params import CraneParams, validate_positive
 from .params import finite_real as _real
 
-__all__ = ["Scenario", "ParameterRanges", "SCENARIOS", "get_scenario", "PAPER_NONZERO_STATE"]
+__all__ = [
+    "Scenario",
+    "ParameterRanges",
+    "SCENARIOS",
+    "SCENARIO_SEMANTICS",
+    "get_scenario",
+    "PAPER_NONZERO_STATE",
+]
 
 PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
 #: ``Scenario.reference`` values (waypoint moves need a waypoint list; build a
 #: :class:`~crane_gym.reference.WaypointReference` directly for those).
 SCENARIO_REFERENCES = ("step", "s-curve")
+#: How the envs apply a scenario: the "Scenarios" section of ``DPCraneEnv``'s docstring
+#: (inserted there) and of ``docs/SCENARIOS.md``.
+SCENARIO_SEMANTICS = """\
+``scenario=`` (a name from :data:`crane_gym.scenarios.SCENARIOS` or a
+:class:`~crane_gym.scenarios.Scenario`; table in ``docs/SCENARIOS.md``) sets the
+start, the target, the reference and the realistic components below. The
+default, ``"default"``, is the paper's perturbed crane with a step reference.
+
+* **Per-episode draws**, in this order at every reset: the initial state from
+  ``env.np_random`` (unless fixed by the scenario or the reset option); then
+  four child generators spawned from ``env.np_random`` (``Generator.spawn``,
+  which draws nothing from it): plant, wind, sensor and unmatched disturbance,
+  each read only by its component. So a seed gives the
+  same start, unmatched disturbance, plant and gusts under every scenario that
+  has them, and under every policy (common random numbers).
+* **Mismatch** (``parameter_ranges``): the plant integrated this episode is
+  drawn around ``params``; ``nominal_params`` (observation row 6, the
+  controllers of the residual/tuning envs) stay fixed, so the mismatch is real.
+  ``info["plant"]`` is the plant of the episode (a dict of floats), ``env.params``
+  the same ``CraneParams``. ``force_scale`` stays that of ``params``.
+* **Reference** (``reference``): ``"step"`` to the target, or ``"s-curve"``: a
+  :class:`~crane_gym.reference.QuinticReference` from the initial cart position
+  to the target over ``move_duration`` seconds. The observation's error rows,
+  the reward and the in-loop controllers (with ``[x_d', x_d'']`` as feed-forward)
+  use ``X^d(t)``; ``info["reference"]`` is ``X^d`` now.
+* **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` force on
+  the payload, sampled at each substep start and held over it (like the
+  unmatched disturbance); ``info["disturbance"]["wind"]`` is the last one [N].
+* **Sensors** (``sensor_delay`` substeps, then ``sensor_noise``): the sensor
+  reads the state after every substep; it starts at the true initial state (the
+  reset observation and the controllers' ``e(0)`` are exact). The agent's
+  observation and ``step_with``'s ``input_fn`` get the reading; reward,
+  termination and ``info["state"]`` use the true state.
+* **Rate limit** (``rate_limit``, N/s or V/s): the applied input moves at most
+  ``rate_limit * dt`` per substep towards the saturated command
+  (:class:`~crane_gym.actuator.Actuator`); ``info["input"]`` is the applied one.
+
+The ``wind=``, ``sensor=`` and ``rate_limit=`` arguments (and the disturbance
+objects) replace the scenario's component when given.
+"""
 
 
 @dataclass(frozen=True)
@@ -219,103 +266,3 @@ def get_scenario(name: str | Scenario | None) -> Scenario:
         return SCENARIOS[name]
     except (KeyError, TypeError):
         raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)}") from None
-
-
-# docs/SCENARIOS.md, generated from this registry: python -m crane_gym.scenarios -------
-def _fmt(values) -> str:
-    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
-
-
-def _start(s: Scenario) -> str:
-    if s.initial_state is not None:
-        return f"fixed {_fmt(s.initial_state)}"
-    center = [s.initial_center, 0, 0, 0, 0, 0]
-    return f"uniform {_fmt(center)} +- {_fmt(s.initial_spread)}"
-
-
-def _wind(s: Scenario) -> str:
-    if s.wind is None:
-        return "-"
-    w = DrydenGustWind(**s.wind)
-    mean_force = w.drag_gain * (w.mean_speed**2 + w.sigma**2)
-    return (
-        f"Dryden: {w.mean_speed:g} m/s, intensity {w.intensity:g}, L = {w.length_scale:g} m "
-        f"(mean force {mean_force:.2f} N)"
-    )
-
-
-def _sensors(s: Scenario, dt: float) -> str:
-    parts = []
-    if s.sensor_delay:
-        parts.append(f"delay {s.sensor_delay} substeps ({s.sensor_delay * dt * 1e3:g} ms)")
-    if s.sensor_noise is not None:
-        parts.append(f"noise std {_fmt(s.sensor_noise)}")
-    return ", then ".join(parts) or "-"
-
-
-def scenario_markdown() -> str:
-    """The text of ``docs/SCENARIOS.md``: every registered scenario, the default
-    ranges and the env semantics (the Scenarios section of ``DPCraneEnv``)."""
-    import inspect
-    import textwrap
-
-    from .envs.dp_crane import DPCraneEnv
-
-    dt = inspect.signature(DPCraneEnv.__init__).parameters["dt"].default
-    lines = [
-        "# Scenarios",
-        "",
-        "Generated by `python -m crane_gym.scenarios` from `crane_gym/scenarios.py`",
-        "(do not edit by hand). Select one with `gym.make(id, scenario=name)` or",
-        '`gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", scenario=name)`',
-        "for every registered id.",
-        "",
-        "| name | initial state [x, x', th_h, th_h', th_p, th_p'] | target [m] | reference "
-        "| plant mismatch | wind | sensors | rate limit | description |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for s in SCENARIOS.values():
-        reference = "step" if s.reference == "step" else f"S-curve over {s.move_duration:g} s"
-        mismatch = "-" if s.parameter_ranges is None else "per episode (ranges below)"
-        rate = "-" if s.rate_limit is None else f"{s.rate_limit:g} N/s (V/s)"
-        lines.append(
-            f"| `{s.name}` | {_start(s)} | {s.target:g} | {reference} | {mismatch} "
-            f"| {_wind(s)} | {_sensors(s, dt)} | {rate} | {s.description.replace('|', '&#124;')} |"
-        )
-    lines += [
-        "",
-        "## Default parameter ranges (`ParameterRanges()`)",
-        "",
-        "Factors on the constructor's `params` (Table 2 by default), drawn uniformly",
-        "per episode in sorted field order:",
-        "",
-        "| field | low | high |",
-        "|---|---|---|",
-    ]
-    for name, (lo, hi) in sorted(ParameterRanges().factors.items()):
-        lines.append(f"| `{name}` | {lo:g} | {hi:g} |")
-    doc = DPCraneEnv.__doc__
-    section = doc.split("## Scenarios", 1)[1].split("## Episode End", 1)[0]
-    lines += [
-        "",
-        "## Semantics (from the `DPCraneEnv` docstring)",
-        "",
-        textwrap.dedent(section).strip(),
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def main(argv=None) -> None:
-    import argparse
-    from pathlib import Path
-
-    parser = argparse.ArgumentParser(description="Write the scenario table (docs/SCENARIOS.md).")
-    parser.add_argument("--output", type=Path, default=Path("docs/SCENARIOS.md"))
-    args = parser.parse_args(argv)
-    args.output.write_text(scenario_markdown())
-    print(f"wrote {args.output}")
-
-
-if __name__ == "__main__":
-    main()

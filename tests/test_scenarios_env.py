@@ -355,13 +355,3 @@ def test_a_diverging_instance_terminates_alone_under_a_scenario(name):
     assert terminated.tolist() == [True, False, False, False]
     assert info["termination_reason"][0] == "non_finite_state"
 
-
-def test_docs_scenario_table_is_generated_from_the_registry():
-    from pathlib import Path
-
-    from crane_gym.scenarios import scenario_markdown
-
-    doc = Path(__file__).resolve().parents[1] / "docs" / "SCENARIOS.md"
-    assert doc.read_text() == scenario_markdown(), "run: python -m crane_gym.scenarios"
-    for name in NAMES:
-        assert f"| `{name}` |" in doc.read_text()

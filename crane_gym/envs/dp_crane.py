@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable
 from typing import Any
 
@@ -24,10 +25,17 @@ from ..disturbances import (
 from ..params import TABLE2, CraneParams, validate_positive
 from ..reference import QuinticReference, StepReference
 from ..reward import QuadraticCost
-from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, Scenario, get_scenario
+from ..scenarios import (
+    PAPER_NONZERO_STATE,
+    PAPER_ZERO_STATE,
+    SCENARIO_SEMANTICS,
+    Scenario,
+    get_scenario,
+)
 from ..sensors import GaussianStateNoise, SensorChain, StateDelay
 
 __all__ = [
+    "DEFAULT_DT",
     "OBSERVATION_NAMES",
     "PAPER_NONZERO_STATE",
     "PAPER_ZERO_STATE",
@@ -52,6 +60,8 @@ OBSERVATION_NAMES = (
 # The paper's initial states (Sect. 4; both track a 1 m target) are
 # ``PAPER_ZERO_STATE`` and ``PAPER_NONZERO_STATE``, defined in crane_gym.scenarios.
 
+#: The default RK4 substep [s] (the paper's solver step).
+DEFAULT_DT = 0.001
 #: A state component beyond this magnitude counts as a numerical blow-up.
 BLOW_UP = 1e9
 #: Random initial states are uniform in ``[-half, half]`` per component (paper order).
@@ -238,42 +248,7 @@ class DPCraneEnv(gym.Env):
 
     ## Scenarios
 
-    ``scenario=`` (a name from :data:`crane_gym.scenarios.SCENARIOS` or a
-    :class:`~crane_gym.scenarios.Scenario`; table in ``docs/SCENARIOS.md``) sets the
-    start, the target, the reference and the realistic components below. The
-    default, ``"default"``, is the paper's perturbed crane with a step reference.
-
-    * **Per-episode draws**, in this order at every reset: the initial state from
-      ``env.np_random`` (unless fixed by the scenario or the reset option); then
-      four child generators spawned from ``env.np_random`` (``Generator.spawn``,
-      which draws nothing from it): plant, wind, sensor and unmatched disturbance,
-      each read only by its component. So a seed gives the
-      same start, unmatched disturbance, plant and gusts under every scenario that
-      has them, and under every policy (common random numbers).
-    * **Mismatch** (``parameter_ranges``): the plant integrated this episode is
-      drawn around ``params``; ``nominal_params`` (observation row 6, the
-      controllers of the residual/tuning envs) stay fixed, so the mismatch is real.
-      ``info["plant"]`` is the plant of the episode (a dict of floats), ``env.params``
-      the same ``CraneParams``. ``force_scale`` stays that of ``params``.
-    * **Reference** (``reference``): ``"step"`` to the target, or ``"s-curve"``: a
-      :class:`~crane_gym.reference.QuinticReference` from the initial cart position
-      to the target over ``move_duration`` seconds. The observation's error rows,
-      the reward and the in-loop controllers (with ``[x_d', x_d'']`` as feed-forward)
-      use ``X^d(t)``; ``info["reference"]`` is ``X^d`` now.
-    * **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` force on
-      the payload, sampled at each substep start and held over it (like the
-      unmatched disturbance); ``info["disturbance"]["wind"]`` is the last one [N].
-    * **Sensors** (``sensor_delay`` substeps, then ``sensor_noise``): the sensor
-      reads the state after every substep; it starts at the true initial state (the
-      reset observation and the controllers' ``e(0)`` are exact). The agent's
-      observation and ``step_with``'s ``input_fn`` get the reading; reward,
-      termination and ``info["state"]`` use the true state.
-    * **Rate limit** (``rate_limit``, N/s or V/s): the applied input moves at most
-      ``rate_limit * dt`` per substep towards the saturated command
-      (:class:`~crane_gym.actuator.Actuator`); ``info["input"]`` is the applied one.
-
-    The ``wind=``, ``sensor=`` and ``rate_limit=`` arguments (and the disturbance
-    objects) replace the scenario's component when given.
+    <SCENARIO_SEMANTICS>
 
     ## Episode End
 
@@ -331,7 +306,7 @@ class DPCraneEnv(gym.Env):
         action_mode: str = "force",
         max_force: float | None = None,
         max_voltage: float | None = None,
-        dt: float = 0.001,
+        dt: float = DEFAULT_DT,
         control_period: float = 0.01,
         episode_duration: float = 10.0,
         rail_limits=(-2.0, 4.0),
@@ -710,3 +685,10 @@ class DPCraneEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+# The scenario semantics are written once, in crane_gym.scenarios; help() shows them here.
+if DPCraneEnv.__doc__ is not None:  # None under python -OO
+    DPCraneEnv.__doc__ = DPCraneEnv.__doc__.replace(
+        "    <SCENARIO_SEMANTICS>\n", textwrap.indent(SCENARIO_SEMANTICS, "    ")
+    )
