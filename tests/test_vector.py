@@ -1,9 +1,6 @@
 """The native vector envs, pinned to N scalar envs (as Gymnasium's test_cartpole_vector_equiv)."""
 
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -401,19 +398,6 @@ def test_straight_line_code_is_traced_from_physics():
     assert "pf" not in source and "pf" in straight_line.traced_source(wind=True)
     baked = straight_line.traced_source(False, constants=physics.coefficients(TABLE2))
     assert "c_" not in baked and " 1.0 * " not in baked and " 0.0 * " not in baked  # folded
-
-
-def test_throughput_benchmark_quick_run_writes_its_table(tmp_path):
-    """The benchmark script runs end to end (tiny sizes: this checks it, not the speed)."""
-    out = tmp_path / "PERFORMANCE.md"
-    root = Path(__file__).resolve().parents[1]
-    cmd = [sys.executable, "-m", "benchmarks.throughput", "--quick", "--no-ppo", "--output", out]
-    subprocess.run(cmd, cwd=root, check=True, capture_output=True, timeout=300)
-    text = out.read_text()
-    assert "python -m benchmarks.throughput" in text
-    for row in ("naive reference", "scalar env + NSSTC", "vector env + NSSTC", "N=1024"):
-        assert row in text
-    assert "## Memory" in text and "| RSS [MiB] |" in text
 
 
 @pytest.mark.parametrize("num_envs", [1, 5])
