@@ -82,9 +82,10 @@ def test_against_an_old_revision_writes_before_after_and_removes_its_worktree(tm
     commit = against.git("rev-parse", rev)
     assert f"`python -m benchmarks.throughput --against {rev}`" in text
     assert f"`{commit[:10]}`" in text and "the working tree (HEAD" in text
-    for quantity in ("scalar env DPCrane-v0: env steps/s", "N=1024: substeps/s",
-                     "vector + NSSTC / scalar env"):  # fmt: skip
-        assert f"| {quantity}" in text
+    for quantity in ("scalar env DPCrane-v0: env steps/s",
+                     "vector env + NSSTC (DPCraneResidual-v0), N=1024: substeps/s",
+                     "vector + NSSTC / scalar env (substeps/s)"):  # fmt: skip
+        assert f"| {quantity} |" in text
 
 
 def test_against_an_unknown_revision_names_the_flag():
@@ -93,6 +94,20 @@ def test_against_an_unknown_revision_names_the_flag():
     assert done.returncode != 0 and "--against" in done.stderr
     assert "no-such-revision-xyz" in done.stderr
     assert _worktrees() == before
+
+
+def test_a_revision_without_the_headline_envs_fails_with_the_childs_error(tmp_path):
+    first = against.git("rev-list", "--max-parents=0", "HEAD").split()[0]
+    try:  # git grep fails when nothing matches
+        against.git("grep", "-l", "DPCraneResidual-v0", first, "--", "crane_gym")
+        pytest.skip("this history's first commit already has the residual env")
+    except RuntimeError:
+        pass
+    before = _worktrees()
+    done = _run("--against", first, "--quick", "--output", tmp_path / "PERFORMANCE.md")
+    assert done.returncode != 0 and "the headline child stopped" in done.stderr
+    assert "DPCraneResidual" in done.stderr  # the first commit predates the residual env
+    assert _worktrees() == before and not (tmp_path / "PERFORMANCE.md").exists()
 
 
 def test_a_child_that_imports_crane_gym_from_elsewhere_is_refused(tmp_path):

@@ -122,10 +122,9 @@ def main(argv=None) -> int:
     output = args.output if args.output is not None else (None if args.quick else DEFAULT_OUTPUT)
     if args.against is not None:
         try:
-            against.resolve(args.against)
-        except ValueError as exc:
+            side_by_side(args, sizes, output)
+        except (ValueError, RuntimeError) as exc:  # a bad revision, a child that failed
             raise SystemExit(f"{report.COMMAND}: error: {exc}") from None
-        side_by_side(args, sizes, output)
     else:
         full_run(args, sizes, output)
     return 0
