@@ -25,7 +25,12 @@ from crane_gym.disturbances import (
     PaperMatchedDisturbance,
     UniformUnmatchedDisturbance,
 )
-from crane_gym.envs.dp_crane import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, DPCraneEnv
+from crane_gym.envs.dp_crane import (
+    DEFAULT_DT,
+    PAPER_NONZERO_STATE,
+    PAPER_ZERO_STATE,
+    DPCraneEnv,
+)
 from crane_gym.params import TABLE2
 
 NAMES = ("ismc", "mstc", "nsstc")
@@ -33,8 +38,8 @@ LABELS = {"ismc": "ISMC", "mstc": "MSTC-ISM", "nsstc": "NSSTC-ISM"}
 CASES = {"zero": PAPER_ZERO_STATE, "nonzero": PAPER_NONZERO_STATE}
 CASE_LABELS = {"zero": "zero initial state", "nonzero": "X0 = [1.5, 0.4, 0.1, 0, 0.1, 0.1]"}
 TARGET = 1.0
-#: The physics substep and controller period [s].
-DT = DPCraneEnv().dt
+#: The physics substep and controller period [s] (the env's default).
+DT = DEFAULT_DT
 #: The signals whose MAE/MSE the paper compares (Figs. 6 and 9).
 SIGNALS = ("position", "hook", "payload", "force", "xi")
 #: The two actuator settings of the literal-formulation runs [N].

@@ -404,7 +404,7 @@ def actuator_limit(data: Results) -> list[str]:
     ]
 
 
-def figure_list() -> list[str]:
+def figure_list(data: Results | None = None) -> list[str]:
     lines = ["## Figures\n"]
     lines += [f"* [{text}](figures/{name})" for name, text in FIGURES]
     return ["\n".join(lines) + "\n"]
@@ -513,7 +513,7 @@ SECTIONS = (
     claims_section,
     metrics_tables,
     actuator_limit,
-    lambda data: figure_list(),
+    figure_list,
     sweep_section,
     literal_section,
 )
