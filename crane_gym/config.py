@@ -35,6 +35,7 @@ from .scenarios import Scenario, get_scenario
 from .sensors import GaussianStateNoise, SensorChain, StateDelay
 
 __all__ = [
+    "DEFAULT_DT",
     "MAX_STEPS_PER_EPISODE",
     "MAX_SUBSTEPS_PER_STEP",
     "MAX_OBSERVED_RATE",
@@ -42,6 +43,8 @@ __all__ = [
     "CraneConfig",
 ]
 
+#: The default RK4 substep [s] (the paper's solver step).
+DEFAULT_DT = 0.001
 #: Largest number of RK4 substeps in one env step (``control_period / dt``): a step
 #: is one call; beyond this it would run for minutes.
 MAX_SUBSTEPS_PER_STEP = 100_000
@@ -160,7 +163,7 @@ class CraneConfig:
         action_mode: str = "force",
         max_force: float | None = None,
         max_voltage: float | None = None,
-        dt: float = 0.001,
+        dt: float = DEFAULT_DT,
         control_period: float = 0.01,
         episode_duration: float = 10.0,
         rail_limits=(-2.0, 4.0),
