@@ -177,6 +177,25 @@ class EpisodeRecorder:
             for name, value in self.internals().items():
                 self.signals[name].append(float(np.asarray(value).reshape(-1)[0]))
 
+    def record(self, target: float, terminated: bool, reason: str = "") -> BatchRecord:
+        """The recorded episode as a one-run :class:`BatchRecord`."""
+        t = np.asarray(self.t, dtype=np.float64)
+        signals = [np.asarray(self.signals[name], dtype=np.float64) for name in INTERNALS]
+        signals = [v[None] if v.size else np.full((1, t.size), np.nan) for v in signals]
+        matched = np.asarray(self.env.matched_disturbance.force(t), dtype=np.float64)
+        return BatchRecord(
+            t,
+            np.asarray(self.states, dtype=np.float64).reshape(1, -1, 6),
+            np.asarray(self.forces, dtype=np.float64)[None],
+            *signals,
+            np.broadcast_to(matched, t.shape).copy(),
+            np.asarray(self.unmatched, dtype=np.float64).reshape(1, -1, 3),
+            float(target),
+            np.array([terminated]),
+            np.array([t.size]),
+            np.array([reason], dtype=object),
+        )
+
     def trajectory(self, target: float, terminated: bool) -> Trajectory:
         xi = self.signals["xi"]
         return Trajectory(

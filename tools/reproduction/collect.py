@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from baselines import TABLE3_NSSTC, make_controller
+from baselines.envs import make_residual_env
 from baselines.simulate import BatchRecord, simulate
 from crane_gym import metrics, physics
 from crane_gym.actuator import DEFAULT_MAX_FORCE
@@ -32,6 +33,7 @@ from crane_gym.envs.dp_crane import (
     DPCraneEnv,
 )
 from crane_gym.params import TABLE2
+from crane_gym.recording import INTERNALS, EpisodeRecorder
 
 NAMES = ("ismc", "mstc", "nsstc")
 LABELS = {"ismc": "ISMC", "mstc": "MSTC-ISM", "nsstc": "NSSTC-ISM"}
@@ -105,49 +107,20 @@ class Results:
 
 # Running ------------------------------------------------------------------------------
 def run_env(name: str, x0, *, seed: int = 0, duration: float, unmatched: bool = True):
-    """One controller in ``DPCraneEnv`` (the official path), recorded at every substep
-    start as a one-row :class:`BatchRecord`."""
+    """One controller in ``DPCraneResidual-v0`` with a zero residual (the official
+    path: the controller at every substep of a 10 ms env step), recorded at every
+    substep start as a one-row :class:`BatchRecord`."""
     env_kwargs = {} if unmatched else {"unmatched_disturbance": NoUnmatchedDisturbance()}
-    env = DPCraneEnv(episode_duration=duration, **env_kwargs)
+    env = make_residual_env(name, episode_duration=duration, **env_kwargs)
+    ctrl = env.controller
+    recorder = EpisodeRecorder(env, lambda: {k: getattr(ctrl, k) for k in INTERNALS})
     env.reset(seed=seed, options={"initial_state": list(x0), "target": TARGET})
-    ctrl = make_controller(name, nominal_params=env.nominal_params, dt=env.dt)
-    ctrl.reset(env.state[None], env.reference.state(0.0)[None])
-    rows = []
-
-    def input_fn(state, t):
-        force = float(ctrl.compute(state[None], env.reference.state(t)[None])[0])
-        applied = env.actuator.saturate(force)
-        d = env.unmatched_disturbance.sample(t)[0]  # same cell as the env's own draw
-        matched = env.matched_disturbance.force(t)
-        rows.append(
-            (t, *state, applied, ctrl.xi[0], ctrl.w[0], ctrl.u_eq[0], ctrl.u_sw[0], matched, *d)
-        )
-        return force
-
     terminated = truncated = False
     info = {}
     while not (terminated or truncated):
-        _, _, terminated, truncated, info = env.step_with(input_fn)
-    return _one_row_record(np.array(rows), terminated, info.get("termination_reason", ""))
-
-
-def _one_row_record(a: np.ndarray, terminated: bool, reason: str) -> BatchRecord:
-    """Rows ``(t, state[6], force, xi, w, u_eq, u_sw, matched, unmatched[3])``."""
-    return BatchRecord(
-        t=a[:, 0],
-        state=a[None, :, 1:7],
-        force=a[None, :, 7],
-        xi=a[None, :, 8],
-        w=a[None, :, 9],
-        u_eq=a[None, :, 10],
-        u_sw=a[None, :, 11],
-        matched=a[:, 12],
-        unmatched=a[None, :, 13:16],
-        target=TARGET,
-        terminated=np.array([terminated]),
-        end=np.array([a.shape[0]]),
-        reason=np.array([reason], dtype=object),
-    )
+        _, _, terminated, truncated, info = env.step(np.zeros(1))
+    recorder.close()
+    return recorder.record(TARGET, terminated, info.get("termination_reason", ""))
 
 
 def run_batch(name: str, x0s, seeds, *, duration: float, advance=None, tunables=None, **kwargs):
