@@ -26,48 +26,23 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 from tqdm.auto import tqdm
-
-from crane_gym.metrics import TRACKING_METRICS
 
 from . import ZOO_DIR
 from .envs import check_env_id
 from .policies import PolicySpec, load_policy_spec
+from .results import METRIC_COLUMNS, BenchmarkResult
 from .rollout import SubstepRecorder, run_episode
 from .scenarios import BENCHMARK_SEED_START, SCENARIOS, Scenario, get_scenario
-from .stats import mean_ci, paired_difference
+from .stats import MIN_PAIRS
 
-__all__ = ["PRESETS", "BenchmarkResult", "build_parser", "main", "run_benchmark"]
+__all__ = ["DEFAULT_EPISODES", "PRESETS", "build_parser", "main", "run_benchmark"]
 
-#: Per-episode metric columns, in output order (from ``crane_gym.metrics``).
-METRIC_COLUMNS = (
-    *TRACKING_METRICS,
-    "mae_force",
-    "mse_force",
-    "mae_xi",
-    "mse_xi",
-    "settling_time",
-    "peak_hook",
-    "peak_payload",
-    "residual_hook",
-    "residual_payload",
-    "peak_force",
-    "force_total_variation",
-    "final_position_error",
-    "success",
-)
-#: Metrics compared pairwise against the reference policy (lower is better for all).
-PAIRED_METRICS = (
-    *TRACKING_METRICS,
-    "peak_force",
-    "mae_force",
-    "force_total_variation",
-)
+#: Episodes per policy and scenario of a plain run: enough pairs for significance marks.
+DEFAULT_EPISODES = 2 * MIN_PAIRS
 #: Plot samples: every 10th substep (10 ms) is plenty for time responses.
 PLOT_STRIDE = 10
 
@@ -89,86 +64,6 @@ PRESETS = {
         "notes": str(ZOO_DIR / "NOTES.md"),
     }
 }
-
-
-@dataclass
-class BenchmarkResult:
-    """Per-episode rows plus what the report and plots need."""
-
-    specs: list[PolicySpec]
-    scenarios: list[Scenario]
-    seeds: list[int]
-    rows: list[dict] = field(default_factory=list)
-    examples: dict = field(default_factory=dict)  # (policy, scenario) -> downsampled record
-    reference: str | None = None
-    probes: list[dict] = field(default_factory=list)
-
-    def values(self, policy: str, scenario: str, metric: str) -> np.ndarray:
-        rows = [r for r in self.rows if r["policy"] == policy and r["scenario"] == scenario]
-        rows.sort(key=lambda r: r["episode"])
-        return np.array([r.get(metric, math.nan) for r in rows], dtype=np.float64)
-
-    def summary(self) -> list[dict]:
-        """Mean with 95 % CI per scenario, policy and metric."""
-        out = []
-        for sc in self.scenarios:
-            for spec in self.specs:
-                for metric in METRIC_COLUMNS:
-                    v = self.values(spec.label, sc.name, metric)
-                    if v.size == 0 or np.isnan(v).all():
-                        continue
-                    mean, low, high = mean_ci(v)
-                    out.append(
-                        {
-                            "scenario": sc.name,
-                            "policy": spec.label,
-                            "metric": metric,
-                            "mean": mean,
-                            "ci_low": low,
-                            "ci_high": high,
-                            "n": int(v.size),
-                        }
-                    )
-        return out
-
-    def paired(self) -> list[dict]:
-        """Paired differences ``policy - reference`` with bootstrap 95 % CIs."""
-        if self.reference is None:
-            return []
-        out = []
-        for sc in self.scenarios:
-            for spec in self.specs:
-                if spec.label == self.reference:
-                    continue
-                for metric in PAIRED_METRICS:
-                    a = self.values(spec.label, sc.name, metric)
-                    b = self.values(self.reference, sc.name, metric)
-                    mean, low, high = paired_difference(a, b)
-                    out.append(
-                        {
-                            "scenario": sc.name,
-                            "policy": spec.label,
-                            "reference": self.reference,
-                            "metric": metric,
-                            "mean_difference": mean,
-                            "ci_low": low,
-                            "ci_high": high,
-                            "verdict": verdict(low, high),
-                            "n": int(a.size),
-                        }
-                    )
-        return out
-
-
-def verdict(low: float, high: float) -> str:
-    """Lower is better: ``better`` if the whole CI is below zero, ``worse`` if above."""
-    if not (math.isfinite(low) and math.isfinite(high)):
-        return "n/a"
-    if high < 0.0:
-        return "better"
-    if low > 0.0:
-        return "worse"
-    return "no significant difference"
 
 
 def _downsample(traj) -> dict:
@@ -304,7 +199,7 @@ def _resolve_args(args, parser):
             setattr(args, key, preset[key])
     args.policies = args.policies or ["nsstc", "mstc", "ismc", "zero"]
     args.scenarios = args.scenarios or ["paper-zero", "paper-nonzero", "random-ic"]
-    args.episodes = 10 if args.episodes is None else args.episodes
+    args.episodes = DEFAULT_EPISODES if args.episodes is None else args.episodes
     args.out = args.out or "runs/benchmark"
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")

@@ -1,7 +1,8 @@
 """Benchmark outputs: per-episode CSV/JSON, Markdown tables, figures and the report.
 
-Every file is written atomically (:mod:`agents.atomic`). Numbers in the Markdown
-come from the :class:`~agents.benchmark.BenchmarkResult`; nothing is typed by hand.
+Every file is written atomically (:mod:`agents.atomic`). Numbers in the Markdown come
+from the :class:`~agents.results.BenchmarkResult` and its
+:class:`~agents.results.Analysis`; nothing is typed by hand.
 """
 
 from __future__ import annotations
@@ -16,14 +17,15 @@ from pathlib import Path
 import numpy as np
 
 import crane_gym
-from crane_gym.metrics import METRICS_VERSION, TRACKING_METRICS
+from crane_gym.metrics import SETTLING_FRACTION, TRACKING_METRICS
 
 from .atomic import atomic_savefig, atomic_write_text
-from .benchmark import METRIC_COLUMNS, BenchmarkResult
+from .provenance import SOURCE_MODULES
+from .results import BETTER, WORSE, Analysis, BenchmarkResult, Comparison
 from .scenarios import start_text
-from .stats import CONFIDENCE
+from .stats import ALPHA, CONFIDENCE, MIN_PAIRS
 
-__all__ = ["markdown_tables", "write_outputs"]
+__all__ = ["agent_verdicts", "markdown_tables", "write_outputs"]
 
 #: Columns of the per-policy Markdown table (metric, header, unit).
 TABLE_METRICS = (
@@ -37,13 +39,14 @@ TABLE_METRICS = (
     ("force_total_variation", "TV(F)", "N"),
     ("residual_payload", "resid. θp", "rad"),
 )
-#: Headline metrics of the paired table and the verdicts.
+#: Metrics of the verdicts.
 HEADLINE = (
     *TRACKING_METRICS,
     "peak_force",
 )
-#: The issue's target: these significantly lower, with no significantly larger peak force.
+#: The agents' target: these significantly lower, with no significantly larger peak force.
 TARGET = ("mae_position", "mae_payload")
+MARKS = {BETTER: "✔", WORSE: "✘"}
 SIGNALS = (
     ("position", "x - x_d [m]"),
     ("hook", "θh [rad]"),
@@ -53,7 +56,7 @@ SIGNALS = (
 )
 
 
-def fmt(x: float) -> str:
+def fmt(x: float | None) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "n/a"
     if math.isinf(x):
@@ -61,6 +64,14 @@ def fmt(x: float) -> str:
     if x == 0:
         return "0"
     return f"{x:.4g}"
+
+
+def fmt_p(p: float) -> str:
+    return f"{p:.2g}"
+
+
+def _interval(mean, low, high) -> str:
+    return fmt(mean) if low is None else f"{fmt(mean)} [{fmt(low)}, {fmt(high)}]"
 
 
 def _json_safe(value):
@@ -93,7 +104,7 @@ def metadata(result: BenchmarkResult, command: str) -> dict:
     return {
         "command": command,
         "crane_gym_version": crane_gym.__version__,
-        "metrics_version": METRICS_VERSION,
+        **result.provenance,
         "time_grid": "every 1 ms physics substep: state at its start, force applied over it",
         "confidence": CONFIDENCE,
         "seeds": result.seeds,
@@ -120,114 +131,200 @@ def _relative(path: str) -> str:
         return path
 
 
-def episodes_json(result: BenchmarkResult, command: str) -> str:
+def episodes_json(result: BenchmarkResult, command: str, analysis: Analysis) -> str:
     data = {
         "metadata": metadata(result, command),
         "episodes": result.rows,
-        "summary": result.summary(),
-        "paired": result.paired(),
+        **analysis.to_dict(),
         "probes": result.probes,
     }
     return json.dumps(_json_safe(data), indent=1, allow_nan=False) + "\n"
 
 
-def _summary_index(result: BenchmarkResult) -> dict:
-    return {(r["scenario"], r["policy"], r["metric"]): r for r in result.summary()}
+# Markdown tables --------------------------------------------------------------
+def sample_size_warning(analysis: Analysis) -> str:
+    """One line saying why no marks or verdicts are given; empty with enough pairs."""
+    if analysis.enough_pairs:
+        return ""
+    return (
+        f"**Too few pairs for significance:** {analysis.pairs} episodes per scenario, fewer "
+        f"than the {MIN_PAIRS} pairs that significance marks and verdicts need, so none are "
+        "given; the intervals and p-values below describe this sample only."
+    )
 
 
-def _cell(entry) -> str:
-    if entry is None:
-        return "n/a"
-    mean, low, high = entry["mean"], entry["ci_low"], entry["ci_high"]
-    if math.isnan(low):
-        return fmt(mean)
-    return f"{fmt(mean)} [{fmt(low)}, {fmt(high)}]"
+def family_text(analysis: Analysis) -> str:
+    """Which family the Holm correction ran over, and how many tests it holds."""
+    fam = analysis.family()
+    if not fam["tests"]:
+        return "No paired tests (no reference policy in this run)."
+    return (
+        f"Multiple testing: Holm correction over the family of all {fam['tests']} paired tests "
+        f"of this report, that is the Wilcoxon signed-rank test on "
+        f"{_count(fam['wilcoxon_metrics'], 'metric')} and the exact McNemar test on success, "
+        f"for {_count(fam['policies'], 'policy', 'policies')} against {fam['reference']} on "
+        f"{_count(fam['scenarios'], 'scenario')}. A mark needs a Holm-adjusted p < {ALPHA:.2g} "
+        f"and at least {MIN_PAIRS} pairs." + _floor_text(analysis)
+    )
 
 
-def policy_table(result: BenchmarkResult, scenario: str) -> str:
-    idx = _summary_index(result)
-    head = ["policy", *[f"{h} [{u}]" for _, h, u in TABLE_METRICS], "settled", "success"]
+def _floor_text(analysis: Analysis) -> str:
+    """Say so when no test of the family can be significant, however large the effect."""
+    n, m = analysis.pairs, analysis.family_size
+    floor = m * 2.0 ** (1 - n)  # the smallest two-sided p of n pairs is 2 / 2^n
+    if floor < ALPHA:
+        return ""
+    return (
+        f" With {n} pairs no test can give p below 2/2^{n}, so with {m} tests not even a "
+        "policy that is better on every seed can reach significance."
+    )
+
+
+def _count(items, singular: str, plural: str | None = None) -> str:
+    n = len(items)
+    return f"{n} {singular if n == 1 else plural or singular + 's'}"
+
+
+def _means_index(analysis: Analysis) -> dict:
+    return {(r.scenario, r.policy, r.metric): r for r in analysis.means}
+
+
+def policy_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
+    idx = _means_index(analysis)
+    head = ["policy", *[f"{h} [{u}]" for _, h, u in TABLE_METRICS]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for spec in result.specs:
         cells = [spec.label]
-        cells += [_cell(idx.get((scenario, spec.label, m))) for m, _, _ in TABLE_METRICS]
-        settle = result.values(spec.label, scenario, "settling_time")
-        success = result.values(spec.label, scenario, "success")
-        cells.append(f"{int(np.isfinite(settle).sum())}/{settle.size}")
-        cells.append(f"{int(success.sum())}/{success.size}")
+        for metric, _, _ in TABLE_METRICS:
+            r = idx.get((scenario, spec.label, metric))
+            cells.append("n/a" if r is None else _interval(r.mean, r.ci_low, r.ci_high))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def paired_table(result: BenchmarkResult, scenario: str) -> str:
-    rows = [r for r in result.paired() if r["scenario"] == scenario and r["metric"] in HEADLINE]
+def settling_success_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
+    settling = {r.policy: r for r in analysis.settling if r.scenario == scenario}
+    success = {r.policy: r for r in analysis.success if r.scenario == scenario}
+    head = ["policy", "settled", "median settling [s]", "restricted mean settling [s]",
+            "success", f"success rate [{CONFIDENCE:.0%} CI]"]  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for spec in result.specs:
+        st, su = settling.get(spec.label), success.get(spec.label)
+        if st is None or su is None:
+            continue
+        median = "not reached" if st.median is None else fmt(st.median)
+        lines.append(
+            f"| {spec.label} | {st.settled}/{st.n} | {median} | {fmt(st.restricted_mean)} | "
+            f"{su.successes}/{su.n} | "
+            f"{su.rate:.2f} [{su.ci_low:.2f}, {su.ci_high:.2f}] |"
+        )
+    return "\n".join(lines)
+
+
+def _effect_cells(c: Comparison) -> list[str]:
+    if c.test == "mcnemar":
+        return [f"{c.difference:+.2f} in rate ({c.wins}:{c.losses} discordant)", "—"]
+    return [_interval(c.difference, c.ci_low, c.ci_high), f"{c.rank_biserial:+.2f}"]
+
+
+def paired_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
+    rows = [c for c in analysis.comparisons if c.scenario == scenario]
     if not rows:
         return "_no reference policy in this run_"
-    head = ["policy", *[f"Δ {m}" for m in HEADLINE]]
+    head = ["policy", "metric", f"Δ mean [{CONFIDENCE:.0%} BCa CI]", "r", "win rate",
+            "p (Holm)", "mark"]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for spec in result.specs:
-        if spec.label == result.reference:
-            continue
-        cells = [spec.label]
-        for m in HEADLINE:
-            r = next(x for x in rows if x["policy"] == spec.label and x["metric"] == m)
-            mark = {"better": " ✔", "worse": " ✘"}.get(r["verdict"], "")
-            cells.append(
-                f"{fmt(r['mean_difference'])} [{fmt(r['ci_low'])}, {fmt(r['ci_high'])}]{mark}"
-            )
+    for c in rows:
+        delta, r = _effect_cells(c)
+        mark = MARKS.get(c.verdict, "") if analysis.enough_pairs else ""
+        cells = [c.policy, c.metric, delta, r, f"{c.win_rate:.2f}", fmt_p(c.p_holm), mark]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def markdown_tables(result: BenchmarkResult) -> str:
+def _paired_legend(reference: str, marks: bool) -> str:
+    mark_text = "✔ significantly better, ✘ significantly worse" if marks else "no marks"
+    return (
+        f"Paired comparisons vs {reference} on the same seeds (Δ = policy − {reference}; "
+        "lower is better, success higher). Δ mean with its seeded bootstrap (BCa) "
+        f"{CONFIDENCE:.0%} interval; r: matched-pairs rank-biserial correlation (−1: lower on "
+        "every seed; zero differences dropped, as in the test); win rate: share of seeds where "
+        f"the policy is better (success: succeeds where {reference} fails), ties counting one "
+        "half; p: two-sided Wilcoxon signed-rank test (success: exact McNemar test on the "
+        f"discordant pairs), Holm-adjusted; {mark_text}:\n"
+    )
+
+
+def markdown_tables(
+    result: BenchmarkResult, analysis: Analysis | None = None, preamble: bool = True
+) -> str:
+    """The tables of every scenario; ``preamble``: first the sample-size warning and the
+    Holm family (the report says both in its own sections)."""
+    analysis = result.analyse() if analysis is None else analysis
     parts = []
+    if preamble:
+        parts += [line + "\n" for line in (sample_size_warning(analysis),) if line]
+        if result.reference:
+            parts.append(family_text(analysis) + "\n")
     for sc in result.scenarios:
         parts.append(f"### {sc.name}: {sc.description}\n\n{start_text(sc)}\n")
-        parts.append(f"Mean [{CONFIDENCE:.0%} CI] over {len(result.seeds)} episodes:\n")
-        parts.append(policy_table(result, sc.name) + "\n")
+        parts.append(
+            f"Mean [{CONFIDENCE:.0%} seeded bootstrap (BCa) CI] over {len(result.seeds)} "
+            "episodes:\n"
+        )
+        parts.append(policy_table(result, analysis, sc.name) + "\n")
+        horizon = next((s.horizon for s in analysis.settling if s.scenario == sc.name), None)
+        parts.append(
+            f"Settling time ({SETTLING_FRACTION:.0%} band): a run that never settles is censored "
+            "at the horizon "
+            f"({fmt(horizon)} s, the longest episode); median and restricted "
+            "mean (area under the survival curve up to the horizon) from the Kaplan–Meier "
+            f"estimate. Success rate with its Clopper–Pearson {CONFIDENCE:.0%} interval:\n"
+        )
+        parts.append(settling_success_table(result, analysis, sc.name) + "\n")
         if result.reference:
-            parts.append(
-                f"Paired differences vs {result.reference} (policy − {result.reference}, "
-                f"same seeds; bootstrap {CONFIDENCE:.0%} CI; ✔ significantly lower, "
-                "✘ significantly higher):\n"
-            )
-            parts.append(paired_table(result, sc.name) + "\n")
+            parts.append(_paired_legend(result.reference, analysis.enough_pairs))
+            parts.append(paired_table(result, analysis, sc.name) + "\n")
     return "\n".join(parts)
 
 
-def _relative_change(result, policy, scenario, metric, paired) -> str:
+def _relative_change(result, analysis: Analysis, policy, scenario, metric) -> str:
     """``-3.1 % [-3.5, -2.7]``: the paired difference as a share of the reference mean."""
     base = float(np.mean(result.values(result.reference, scenario, metric)))
-    r = paired[(policy, scenario, metric)]
-    if not base or not math.isfinite(base):
+    c = analysis.comparison(policy, scenario, metric)
+    if not base or not math.isfinite(base) or c.ci_low is None:
         return "n/a"
-    pct = [100.0 * r[k] / base for k in ("mean_difference", "ci_low", "ci_high")]
+    pct = [100.0 * v / base for v in (c.difference, c.ci_low, c.ci_high)]
     return f"{pct[0]:+.2g} % [{pct[1]:+.2g}, {pct[2]:+.2g}]"
 
 
-def agent_verdicts(result: BenchmarkResult) -> list[str]:
-    """One plain sentence per (trained agent, scenario), from the paired CIs."""
+def agent_verdicts(result: BenchmarkResult, analysis: Analysis | None = None) -> list[str]:
+    """One plain sentence per (trained agent, scenario), from the Holm-adjusted tests.
+
+    None below ``MIN_PAIRS`` pairs (:func:`sample_size_warning` says why)."""
     if result.reference is None:
         return []
-    paired = {(r["policy"], r["scenario"], r["metric"]): r for r in result.paired()}
+    analysis = result.analyse() if analysis is None else analysis
+    if not analysis.enough_pairs:
+        return []
     ref = result.reference
     lines = []
     for spec in result.specs:
         if spec.kind != "model":
             continue
         for sc in result.scenarios:
-            v = {m: paired[(spec.label, sc.name, m)]["verdict"] for m in HEADLINE}
+            v = {m: analysis.comparison(spec.label, sc.name, m).verdict for m in HEADLINE}
             tracking = [m for m in HEADLINE if m != "peak_force"]
-            better = [m for m in tracking if v[m] == "better"]
-            worse = [m for m in tracking if v[m] == "worse"]
-            force_ok = v["peak_force"] != "worse"
-            target = all(v[m] == "better" for m in TARGET) and force_ok
+            better = [m for m in tracking if v[m] == BETTER]
+            worse = [m for m in tracking if v[m] == WORSE]
+            force_ok = v["peak_force"] != WORSE
+            target = all(v[m] == BETTER for m in TARGET) and force_ok
             everything = len(better) == len(tracking) and force_ok
-            peak = {"worse": "significantly larger", "better": "significantly smaller"}.get(
+            peak = {WORSE: "significantly larger", BETTER: "significantly smaller"}.get(
                 v["peak_force"], "not significantly different"
             )
             sizes = "; ".join(
-                f"{m} {_relative_change(result, spec.label, sc.name, m, paired)}" for m in TARGET
+                f"{m} {_relative_change(result, analysis, spec.label, sc.name, m)}" for m in TARGET
             )
             lines.append(
                 f"- **{spec.label}** on **{sc.name}**: "
@@ -278,11 +375,11 @@ def response_figure(result: BenchmarkResult, scenario: str):
     return fig
 
 
-def mae_mse_figure(result: BenchmarkResult, scenario: str):
+def mae_mse_figure(result: BenchmarkResult, analysis: Analysis, scenario: str):
     """Bars like the paper's Figs. 6 and 9: MSE (top) and MAE (bottom) per signal."""
     import matplotlib.pyplot as plt
 
-    idx = _summary_index(result)
+    idx = _means_index(analysis)
     labels = [s.label for s in result.specs]
     fig, axes = plt.subplots(2, len(SIGNALS), figsize=(14, 6))
     x = np.arange(len(labels))
@@ -290,11 +387,11 @@ def mae_mse_figure(result: BenchmarkResult, scenario: str):
         for col, (name, title) in enumerate(SIGNALS):
             ax = axes[row, col]
             entries = [idx.get((scenario, lab, f"{kind}_{name}")) for lab in labels]
-            means = np.array([e["mean"] if e else np.nan for e in entries])
-            lows = np.array([e["ci_low"] if e else np.nan for e in entries])
-            highs = np.array([e["ci_high"] if e else np.nan for e in entries])
-            err = np.vstack([np.nan_to_num(means - lows), np.nan_to_num(highs - means)])
-            ax.bar(x, np.nan_to_num(means), yerr=err, color=[f"C{i}" for i in x], capsize=3)
+            means = np.array([_or_zero(e and e.mean) for e in entries])
+            lows = np.array([_or_zero(e and e.ci_low, e and e.mean) for e in entries])
+            highs = np.array([_or_zero(e and e.ci_high, e and e.mean) for e in entries])
+            ax.bar(x, means, yerr=[means - lows, highs - means], color=[f"C{i}" for i in x],
+                   capsize=3)  # fmt: skip
             ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
             ax.set_title(f"{kind.upper()} {title}", fontsize=9)
             ax.grid(axis="y", alpha=0.3)
@@ -303,7 +400,17 @@ def mae_mse_figure(result: BenchmarkResult, scenario: str):
     return fig
 
 
-def _figures(result: BenchmarkResult, out: Path, prefix: str) -> dict[str, list[Path]]:
+def _or_zero(value, fallback=None) -> float:
+    """A finite bar height or error-bar end: ``value``, else ``fallback``, else 0."""
+    for v in (value, fallback):
+        if v is not None and math.isfinite(v):
+            return float(v)
+    return 0.0
+
+
+def _figures(
+    result: BenchmarkResult, analysis: Analysis, out: Path, prefix: str
+) -> dict[str, list[Path]]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -312,8 +419,10 @@ def _figures(result: BenchmarkResult, out: Path, prefix: str) -> dict[str, list[
     made: dict[str, list[Path]] = {}
     for sc in result.scenarios:
         paths = []
-        for kind, maker in (("response", response_figure), ("mae_mse", mae_mse_figure)):
-            fig = maker(result, sc.name)
+        for kind, fig in (
+            ("response", response_figure(result, sc.name)),
+            ("mae_mse", mae_mse_figure(result, analysis, sc.name)),
+        ):
             paths.append(
                 atomic_savefig(
                     fig, out / f"{prefix}{sc.name}_{kind}.png", dpi=90, metadata={"Software": None}
@@ -362,15 +471,20 @@ def _zoo_section(result: BenchmarkResult) -> str:
     return "\n".join(lines) if lines else "_no trained agents in this run_"
 
 
-def report_markdown(result, command, figures, report_path: Path, notes: str = "") -> str:
-    rel = {
-        sc: [os.path.relpath(p, report_path.parent) for p in paths] for sc, paths in figures.items()
-    }
-    verdicts = agent_verdicts(result)
-    parts = [
-        "# Results: trained agents against the paper's controllers\n",
-        f"Generated by `{command}`; do not edit by hand. "
-        f"Metrics: `crane_gym.metrics` version {METRICS_VERSION}.\n",
+def provenance_text(result: BenchmarkResult) -> str:
+    """The metrics version and fingerprint and the source hashes, in one line."""
+    prov = result.provenance
+    modules = ", ".join(f"`{m}`" for m in SOURCE_MODULES)
+    return (
+        f"Metrics: `crane_gym.metrics` version {prov['metrics_version']}, fingerprint "
+        f"`{prov['metrics_fingerprint'][:16]}`; sources of {modules}: SHA-256 "
+        f"`{prov['sources_sha256'][:16]}` (full hashes in the JSON metadata)."
+    )
+
+
+def _method(result: BenchmarkResult, analysis: Analysis) -> list[str]:
+    ref = result.reference
+    lines = [
         "## Method\n",
         "- Each policy runs on the env it needs: the baselines on `DPCrane-v0` with "
         "`control_period=0.001` (one controller update per 1 ms substep), the agents on the "
@@ -383,11 +497,38 @@ def report_markdown(result, command, figures, report_path: Path, notes: str = ""
         "for every policy, hence the same start and the same disturbance draws (and plant, "
         "gusts and sensor noise where the scenario has them). The seeds "
         f"({result.seeds[0]} onward) are disjoint from the training and training-eval seeds.",
-        f"- Means carry Student-t {CONFIDENCE:.0%} CIs; differences against "
-        f"{result.reference} are paired per seed with `scipy.stats.bootstrap` (BCa) "
-        f'{CONFIDENCE:.0%} CIs. "Better" means the whole CI is below zero.\n',
+        f"- Means carry seeded bootstrap (BCa) {CONFIDENCE:.0%} intervals, which stay within "
+        "the range of the data. Settling time is censored at the horizon where a run never "
+        "settles (Kaplan–Meier); success rates carry Clopper–Pearson intervals.",
+    ]
+    if ref:
+        lines.append(
+            f"- Against {ref}, per seed: the two-sided Wilcoxon signed-rank test with the "
+            "rank-biserial correlation and the win rate, beside the BCa interval of the mean "
+            "difference; success by the exact McNemar test. " + family_text(analysis)
+        )
+    return [*lines, ""]
+
+
+def report_markdown(
+    result: BenchmarkResult,
+    analysis: Analysis,
+    command: str,
+    figures: dict,
+    report_path: Path,
+    notes: str = "",
+) -> str:
+    rel = {
+        sc: [os.path.relpath(p, report_path.parent) for p in paths] for sc, paths in figures.items()
+    }
+    verdicts = agent_verdicts(result, analysis)
+    warning = sample_size_warning(analysis)
+    parts = [
+        "# Results: trained agents against the paper's controllers\n",
+        f"Generated by `{command}`; do not edit by hand. {provenance_text(result)}\n",
+        *_method(result, analysis),
         "## Verdicts\n",
-        "\n".join(verdicts) if verdicts else "_no trained agents in this run_",
+        warning or "\n".join(verdicts) or "_no trained agents in this run_",
         "",
         "## Agents\n",
         _zoo_section(result),
@@ -398,7 +539,7 @@ def report_markdown(result, command, figures, report_path: Path, notes: str = ""
     if notes:
         parts += ["## What was tried\n", notes.strip(), ""]
     parts.append("## Tables\n")
-    parts.append(markdown_tables(result))
+    parts.append(markdown_tables(result, analysis, preamble=False))
     parts.append("## Figures\n")
     for sc in result.scenarios:
         for path in rel.get(sc.name, []):
@@ -417,19 +558,16 @@ def write_outputs(
 ) -> list[Path]:
     """Write CSV, JSON, Markdown tables, figures and (optionally) the report."""
     out = Path(out)
+    analysis = result.analyse()
     written = [
         atomic_write_text(out / f"{prefix}episodes.csv", episodes_csv(result)),
-        atomic_write_text(out / f"{prefix}episodes.json", episodes_json(result, command)),
-        atomic_write_text(out / f"{prefix}tables.md", markdown_tables(result)),
+        atomic_write_text(out / f"{prefix}episodes.json", episodes_json(result, command, analysis)),
+        atomic_write_text(out / f"{prefix}tables.md", markdown_tables(result, analysis)),
     ]
-    figures = _figures(result, out, prefix) if plots else {}
+    figures = _figures(result, analysis, out, prefix) if plots else {}
     written += [p for paths in figures.values() for p in paths]
     if report is not None:
         notes = notes_file.read_text() if notes_file and notes_file.is_file() else ""
-        written.append(
-            atomic_write_text(report, report_markdown(result, command, figures, report, notes))
-        )
+        text = report_markdown(result, analysis, command, figures, report, notes)
+        written.append(atomic_write_text(report, text))
     return written
-
-
-__all__ += ["METRIC_COLUMNS"]
