@@ -15,8 +15,7 @@ Seed ranges are kept apart, so nothing is evaluated on the seeds it was trained 
 
 from __future__ import annotations
 
-from crane_gym.scenarios import SCENARIOS as CORE_SCENARIOS
-from crane_gym.scenarios import Scenario
+from crane_gym.scenarios import SCENARIOS, Scenario, get_scenario
 
 __all__ = [
     "BENCHMARK_SEED_START",
@@ -30,16 +29,6 @@ __all__ = [
 
 EVAL_SEED_START = 10_000
 BENCHMARK_SEED_START = 1_000_000
-
-#: Every scenario the benchmark accepts (the crane_gym registry).
-SCENARIOS = CORE_SCENARIOS
-
-
-def get_scenario(name: str) -> Scenario:
-    try:
-        return SCENARIOS[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"unknown scenario {name!r}; choose from {sorted(SCENARIOS)}") from None
 
 
 def start_only(scenario: Scenario) -> bool:

@@ -18,7 +18,7 @@ from crane_gym.scenarios import (
     get_scenario,
 )
 
-#: The names issue 6 requires.
+#: The scenario names the suite documents and the benchmark presets use.
 REQUIRED = ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "wind", "noisy", "s-curve",
             "stress")  # fmt: skip
 ENV_ACCEPTS_SCENARIO = "scenario" in inspect.signature(dp_crane.DPCraneEnv.__init__).parameters
