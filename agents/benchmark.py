@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -36,6 +37,7 @@ from tqdm.auto import tqdm
 from crane_gym.metrics import TRACKING_METRICS
 
 from . import ZOO_DIR
+from .cli import TRUST_EPILOG, HelpFormatter
 from .envs import check_env_id
 from .policies import PolicySpec, load_policy_spec
 from .rollout import SubstepRecorder, run_episode
@@ -264,37 +266,125 @@ def _row(spec, sc, k, seed, traj, ret, info) -> dict:
 
 
 # Command line ---------------------------------------------------------------
+#: Used when neither the command line nor a preset names them.
+DEFAULT_POLICIES = ["nsstc", "mstc", "ismc", "zero"]
+DEFAULT_SCENARIOS = ["paper-zero", "paper-nonzero", "random-ic"]
+DEFAULT_OUT = "runs/benchmark"
+DEFAULT_REFERENCE = "nsstc"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="crane-benchmark",
         description="Benchmark baselines and trained agents on named crane scenarios.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog=TRUST_EPILOG,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--preset", choices=sorted(PRESETS), help="a named full configuration")
     p.add_argument(
         "--policies",
         nargs="+",
-        help="nsstc, mstc, ismc, zero, or [label=]path to a saved SB3 model (.zip or folder)",
+        help="nsstc, mstc, ismc, zero, or [label=]path to a saved SB3 model (.zip or folder) "
+        f"(default: the preset's, else {' '.join(DEFAULT_POLICIES)})",
     )
-    p.add_argument("--scenarios", nargs="+", help=f"from {sorted(SCENARIOS)}")
-    p.add_argument("--episodes", type=int, help="episodes (seeds) per policy and scenario")
-    p.add_argument("--seed-start", type=int, default=BENCHMARK_SEED_START)
-    p.add_argument("--duration", type=float, default=None, help="episode length [s] override")
-    p.add_argument("--reference", default="nsstc", help="policy the paired differences use")
-    p.add_argument("--model-env", default=None, help="env id for models without config.yml")
-    p.add_argument("--out", help="folder for the CSV/JSON/Markdown/figures")
-    p.add_argument("--prefix", default="results_", help="file name prefix of the outputs")
-    p.add_argument("--report", default=None, help="also write a full Markdown report here")
-    p.add_argument("--notes", default=None, help="Markdown included in the report as is")
-    p.add_argument("--plots", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument(
+        "--scenarios",
+        nargs="+",
+        help=f"from {sorted(SCENARIOS)} "
+        f"(default: the preset's, else {' '.join(DEFAULT_SCENARIOS)})",
+    )
+    p.add_argument(
+        "--episodes",
+        type=int,
+        help="episodes (seeds) per policy and scenario (default: the preset's, else the "
+        "built-in count; episodes.json lists the seeds used)",
+    )
+    p.add_argument(
+        "--seed-start",
+        type=int,
+        default=BENCHMARK_SEED_START,
+        help="seed of episode 0; episode k uses seed-start + k for every policy",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="episode length [s] (default: each env's own episode_duration)",
+    )
+    p.add_argument(
+        "--reference",
+        default=None,
+        help="policy label the paired differences compare against "
+        f"(default: {DEFAULT_REFERENCE} when it is among the policies, else none)",
+    )
+    p.add_argument(
+        "--model-env",
+        default=None,
+        help="env id for models without config.yml (default: the model's config.yml)",
+    )
+    p.add_argument(
+        "--out",
+        help="folder for the CSV/JSON/Markdown/figures "
+        f"(default: the preset's, else {DEFAULT_OUT})",
+    )
+    p.add_argument(
+        "--prefix",
+        default="results_",
+        help="file name prefix of the outputs; they must stay inside --out",
+    )
+    p.add_argument(
+        "--report",
+        default=None,
+        help="also write a full Markdown report to this file (default: the preset's, else none)",
+    )
+    p.add_argument(
+        "--notes",
+        default=None,
+        help="Markdown file included in the report as is (default: the preset's, else none)",
+    )
+    p.add_argument(
+        "--plots",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="write the response and MAE/MSE figures",
+    )
     p.add_argument(
         "--probes",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="measure the control authority of each agent's env (agents.probes)",
+        help="measure the control authority of each agent's env (agents.probes) "
+        "(default: the preset's, else off)",
     )
-    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument(
+        "--progress-bar",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="show a progress bar",
+    )
     return p
+
+
+def _check_prefix(out: Path, prefix: str, parser) -> None:
+    """Every output file ``out/<prefix><name>`` must resolve to a path inside ``out``."""
+    root = out.resolve()
+    probe = (out / f"{prefix}episodes.csv").resolve()
+    if Path(prefix).is_absolute() or not probe.is_relative_to(root):
+        parser.error(
+            f"--prefix {prefix!r} would write outside --out {str(out)!r} (to {probe.parent}); "
+            "use a plain file name prefix such as 'results_'"
+        )
+
+
+def _resolve_reference(args, specs, parser) -> str | None:
+    labels = [s.label for s in specs]
+    if args.reference is None:
+        return DEFAULT_REFERENCE if DEFAULT_REFERENCE in labels else None
+    if args.reference not in labels:
+        parser.error(
+            f"--reference {args.reference!r} is not one of the policies of this run; "
+            f"choose from {labels}"
+        )
+    return args.reference
 
 
 def _resolve_args(args, parser):
@@ -302,14 +392,15 @@ def _resolve_args(args, parser):
     for key in ("policies", "scenarios", "episodes", "out", "report", "probes", "notes"):
         if getattr(args, key) is None and key in preset:
             setattr(args, key, preset[key])
-    args.policies = args.policies or ["nsstc", "mstc", "ismc", "zero"]
-    args.scenarios = args.scenarios or ["paper-zero", "paper-nonzero", "random-ic"]
+    args.policies = args.policies or list(DEFAULT_POLICIES)
+    args.scenarios = args.scenarios or list(DEFAULT_SCENARIOS)
     args.episodes = 10 if args.episodes is None else args.episodes
-    args.out = args.out or "runs/benchmark"
+    args.out = args.out or DEFAULT_OUT
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration must be > 0, got {args.duration}")
+    _check_prefix(Path(args.out), args.prefix, parser)
     try:
         scenarios = [get_scenario(n) for n in args.scenarios]
         specs = [load_policy_spec(p, args.model_env) for p in args.policies]
@@ -317,11 +408,13 @@ def _resolve_args(args, parser):
             check_env_id(spec.env_id)
     except ValueError as exc:
         parser.error(str(exc))
+    args.reference = _resolve_reference(args, specs, parser)
     return specs, scenarios
 
 
 def command_line(argv: Sequence[str]) -> str:
-    return " ".join(["python -m agents.benchmark", *argv])
+    """The command as a shell would take it back (arguments quoted where needed)."""
+    return shlex.join(["python", "-m", "agents.benchmark", *argv])
 
 
 def main(argv: list[str] | None = None) -> int:

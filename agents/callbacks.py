@@ -1,4 +1,5 @@
-"""Training callbacks: evaluation on fixed held-out seeds with the paper's metrics."""
+"""Training callbacks: evaluation on fixed held-out seeds with the paper's metrics, and
+checkpoints written atomically."""
 
 from __future__ import annotations
 
@@ -8,12 +9,15 @@ import os
 from collections.abc import Sequence
 
 import numpy as np
-from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
 from crane_gym.metrics import TRACKING_METRICS, Trajectory, episode_metrics
 
-__all__ = ["LOGGED_METRICS", "CraneEvalCallback", "evaluate_on_seeds"]
+from .atomic import atomic_writer
+from .checkpoints import save_checkpoint
+
+__all__ = ["LOGGED_METRICS", "AtomicCheckpointCallback", "CraneEvalCallback", "evaluate_on_seeds"]
 
 #: Metrics logged to TensorBoard under ``eval/`` (means over the eval episodes).
 LOGGED_METRICS = (
@@ -165,18 +169,45 @@ class CraneEvalCallback(EvalCallback):
             metrics = {
                 f"metric_{k}": [m[k] for m in self.evaluations_metrics] for k in LOGGED_METRICS
             }
-            np.savez(
-                self.log_path,
-                timesteps=self.evaluations_timesteps,
-                results=self.evaluations_results,
-                ep_lengths=self.evaluations_length,
-                **metrics,
-            )
+            target = str(self.log_path)  # np.savez's name: ".npz" appended if missing
+            target = target if target.endswith(".npz") else f"{target}.npz"
+            with atomic_writer(target) as fh:
+                np.savez(
+                    fh,
+                    timesteps=self.evaluations_timesteps,
+                    results=self.evaluations_results,
+                    ep_lengths=self.evaluations_length,
+                    **metrics,
+                )
 
     def _save_best(self) -> None:
         if self.best_model_save_path is None:
             return
-        self.model.save(os.path.join(self.best_model_save_path, "best_model"))
-        norm = self.model.get_vec_normalize_env()
-        if norm is not None:
-            norm.save(os.path.join(self.best_model_save_path, "best_model_vecnormalize.pkl"))
+        folder = self.best_model_save_path
+        save_checkpoint(
+            self.model,
+            os.path.join(folder, "best_model.zip"),
+            stats_path=os.path.join(folder, "best_model_vecnormalize.pkl"),
+        )
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's ``CheckpointCallback`` (same file names) with every file written
+    atomically, the model zip last (:func:`agents.checkpoints.save_checkpoint`)."""
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq != 0:
+            return True
+        buffer = None
+        if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
+            buffer = self._checkpoint_path("replay_buffer_", extension="pkl")
+        stats = self._checkpoint_path("vecnormalize_", extension="pkl")
+        path = save_checkpoint(
+            self.model,
+            self._checkpoint_path(extension="zip"),
+            stats_path=stats if self.save_vecnormalize else None,
+            buffer_path=buffer,
+        )
+        if self.verbose >= 2:
+            print(f"Saving model checkpoint to {path}")
+        return True

@@ -13,14 +13,19 @@ The files use rl-zoo3's format, so they also work with
 * everything else is passed to the algorithm's constructor.
 
 Strings are evaluated by a small whitelist evaluator (literals, ``dict(...)`` and
-``nn.*``/``th.optim.*`` names), never by ``eval``.
+``nn.<Module>``/``th.optim.<Optimizer>`` classes), never by ``eval``. A hyperparameter
+file is still an input that names code to run, so ``env_wrapper`` entries must be
+wrapper classes of :data:`WRAPPER_PACKAGES`; anything else is refused before it is
+imported.
 """
 
 from __future__ import annotations
 
 import ast
 import copy
+import difflib
 import importlib
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,11 +36,15 @@ from . import HYPERPARAMS_DIR
 
 __all__ = [
     "ALGOS",
+    "CONFIG_KEYS",
+    "WRAPPER_PACKAGES",
     "LinearSchedule",
     "TrainConfig",
+    "check_algo_keys",
     "load_train_config",
     "parse_kwargs_string",
     "resolve_class",
+    "resolve_wrapper",
 ]
 
 #: Algorithms the training CLI accepts (name -> SB3 class path).
@@ -46,6 +55,15 @@ ALGOS = {
 }
 _SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 _UNSUPPORTED = ("frame_stack", "vec_env_wrapper", "callback", "monitor_kwargs")
+#: Entry keys that configure the run rather than the algorithm's constructor.
+CONFIG_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "env_wrapper")
+#: Constructor arguments the command line sets (flags), not the hyperparameters.
+_SET_BY_FLAGS = ("self", "policy", "env", "tensorboard_log", "verbose", "seed", "device",
+                 "_init_setup_model")  # fmt: skip
+#: rl-zoo3's action-noise keys, turned into ``action_noise`` for off-policy algorithms.
+_NOISE_KEYS = ("noise_type", "noise_std")
+#: Packages whose ``gym.Wrapper`` classes a hyperparameter file may name as ``env_wrapper``.
+WRAPPER_PACKAGES = ("agents.wrappers", "crane_gym.wrappers", "gymnasium.wrappers")
 
 
 class LinearSchedule:
@@ -94,6 +112,47 @@ class TrainConfig:
             out["train_freq"] = tuple(out["train_freq"])
         return out
 
+    def override(self, key: str, value) -> None:
+        """Set one entry key as if the YAML had it (``--hyperparam key=value``).
+
+        As in rl-zoo3, VecNormalize's return discount follows ``gamma``.
+        """
+        if key == "normalize":
+            self.normalize, self.normalize_kwargs = _parse_normalize(
+                value, self.algo_kwargs.get("gamma")
+            )
+        elif key in ("n_envs", "n_timesteps"):
+            setattr(self, key, int(float(value)))
+        elif key == "policy":
+            self.policy = str(value)
+        elif key == "env_kwargs":
+            if not isinstance(value, dict):
+                raise ValueError(f"env_kwargs must be a mapping, got {value!r}")
+            self.env_kwargs = {**self.env_kwargs, **value}
+        elif key == "env_wrapper":
+            self.env_wrappers = _parse_wrappers(value)
+        else:
+            self.algo_kwargs[key] = value
+            if key == "gamma" and self.normalize:
+                self.normalize_kwargs["gamma"] = value
+
+    def steps_per_rollout(self) -> tuple[int, str] | None:
+        """Env steps SB3 collects between two checks of ``total_timesteps`` (so training
+        runs a multiple of them), with the why; ``None`` if episodes decide it."""
+        from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+        cls = resolve_class(ALGOS[self.algo], "algo")
+        defaults = inspect.signature(cls.__init__).parameters
+        if issubclass(cls, OnPolicyAlgorithm):
+            n_steps = int(self.algo_kwargs.get("n_steps", defaults["n_steps"].default))
+            return n_steps * self.n_envs, f"n_steps={n_steps} x n_envs={self.n_envs}"
+        freq = self.algo_kwargs.get("train_freq", defaults["train_freq"].default)
+        if isinstance(freq, (list, tuple)):
+            if len(freq) != 2 or str(freq[1]) != "step":
+                return None
+            freq = freq[0]
+        return int(freq) * self.n_envs, f"train_freq={int(freq)} x n_envs={self.n_envs}"
+
     def to_yaml_dict(self) -> dict[str, Any]:
         """The entry as rl-zoo3 would read it back (for ``config.yml`` next to a model)."""
         entry: dict[str, Any] = {
@@ -134,10 +193,38 @@ def _parse_schedule(key: str, value: str):
     return LinearSchedule(initial)
 
 
-def _allowed_roots() -> dict[str, Any]:
-    import torch
+def algo_arguments(algo: str) -> list[str]:
+    """Hyperparameter keys the algorithm's constructor accepts (plus rl-zoo3's noise keys)."""
+    params = inspect.signature(resolve_class(ALGOS[algo], "algo").__init__).parameters
+    names = [n for n in params if n not in _SET_BY_FLAGS]
+    if "action_noise" in names:
+        names += _NOISE_KEYS
+    return names
 
-    return {"nn": torch.nn, "th": torch, "torch": torch}
+
+def check_algo_keys(keys, algo: str, where: str) -> None:
+    """ValueError naming the close match and the allowed keys for an unknown key."""
+    allowed = [*CONFIG_KEYS, *algo_arguments(algo)]
+    for key in keys:
+        if key in allowed:
+            continue
+        close = difflib.get_close_matches(key, allowed, n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise ValueError(
+            f"{where}: unknown hyperparameter {key!r} for {algo}; {hint}"
+            f"allowed: {', '.join(sorted(allowed))}"
+        )
+
+
+#: The names a kwargs string may use: ``prefix.<Name>`` where Name is a subclass of base.
+_NAME_ROOTS = (
+    (("nn",), "torch.nn", "Module"),
+    (("th", "nn"), "torch.nn", "Module"),
+    (("torch", "nn"), "torch.nn", "Module"),
+    (("th", "optim"), "torch.optim", "Optimizer"),
+    (("torch", "optim"), "torch.optim", "Optimizer"),
+)
+_NAMES_ALLOWED = "literals, dict(...), nn.<Module>, th.nn.<Module>, th.optim.<Optimizer>"
 
 
 def _eval_node(node: ast.AST, where: str):
@@ -171,17 +258,22 @@ def _resolve_name(node: ast.AST, where: str):
     parts.reverse()
     if parts == ["True"] or parts == ["False"] or parts == ["None"]:
         return {"True": True, "False": False, "None": None}[parts[0]]
-    roots = _allowed_roots()
-    if parts[0] not in roots or len(parts) < 2:
+    dotted = ".".join(parts)
+    for prefix, module_name, base_name in _NAME_ROOTS:
+        if tuple(parts[:-1]) == prefix:
+            return _torch_class(module_name, base_name, parts[-1], dotted, where)
+    raise ValueError(f"{where}: unknown name {dotted!r}; allowed: {_NAMES_ALLOWED}")
+
+
+def _torch_class(module_name: str, base_name: str, name: str, dotted: str, where: str):
+    module = importlib.import_module(module_name)
+    obj = None if name.startswith("_") else getattr(module, name, None)
+    base = getattr(module, base_name)
+    if not (isinstance(obj, type) and issubclass(obj, base)):
         raise ValueError(
-            f"{where}: unknown name {'.'.join(parts)!r}; allowed: literals, dict(...), "
-            "nn.<Module>, th.nn.<Module>, th.optim.<Optimizer>"
+            f"{where}: {dotted!r} is not a {module_name}.{base_name} class; "
+            f"allowed: {_NAMES_ALLOWED}"
         )
-    obj = roots[parts[0]]
-    for name in parts[1:]:
-        if name.startswith("_") or not hasattr(obj, name):
-            raise ValueError(f"{where}: {'.'.join(parts)!r} does not exist")
-        obj = getattr(obj, name)
     return obj
 
 
@@ -208,6 +300,25 @@ def resolve_class(path: str, where: str = "class"):
         raise ValueError(f"{where}: cannot import {path!r} ({exc})") from exc
 
 
+def resolve_wrapper(path: str):
+    """The ``gym.Wrapper`` class at ``path``, which must lie in :data:`WRAPPER_PACKAGES`.
+
+    Checked before anything is imported: a hyperparameter file is data, and an arbitrary
+    dotted path called with the env would let it run any function.
+    """
+    import gymnasium as gym
+
+    allowed = ", ".join(f"{p}.*" for p in WRAPPER_PACKAGES)
+    if not isinstance(path, str) or not any(path.startswith(f"{p}.") for p in WRAPPER_PACKAGES):
+        raise ValueError(f"env_wrapper {path!r} is not allowed: only wrappers from {allowed}")
+    cls = resolve_class(path, "env_wrapper")
+    if not (isinstance(cls, type) and issubclass(cls, gym.Wrapper)):
+        raise ValueError(
+            f"env_wrapper {path!r} is not a gymnasium.Wrapper class (allowed: {allowed})"
+        )
+    return cls
+
+
 def _parse_wrappers(value) -> list[tuple[str, dict]]:
     if value is None:
         return []
@@ -216,8 +327,10 @@ def _parse_wrappers(value) -> list[tuple[str, dict]]:
     for item in items:
         if isinstance(item, str):
             out.append((item, {}))
-        elif isinstance(item, dict) and len(item) == 1:
+        elif isinstance(item, dict) and len(item) == 1 and isinstance(next(iter(item)), str):
             (path, kwargs), *_ = item.items()
+            if kwargs is not None and not isinstance(kwargs, dict):
+                raise ValueError(f"env_wrapper {path!r}: kwargs must be a mapping, got {kwargs!r}")
             out.append((path, dict(kwargs or {})))
         else:
             raise ValueError(

@@ -9,11 +9,15 @@ A policy spec on the command line is one of
   ``label=path``. The model's ``config.yml`` (written by ``agents.train``) names its
   algorithm, env id and env kwargs; its VecNormalize statistics are found next to it
   (:func:`agents.envs.find_vecnormalize`) and applied to every observation.
+
+Trust: SB3 unpickles parts of a model zip, so loading a model can run code; load only
+models you trained or trust. The statistics are read from ``vecnormalize.npz`` (plain
+arrays, no unpickling) when it exists, else from the pickle with a warning
+(:mod:`agents.normalization`).
 """
 
 from __future__ import annotations
 
-import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,8 +25,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .checkpoints import checkpoint_problem
 from .config import ALGOS, resolve_class
 from .envs import find_vecnormalize
+from .normalization import load_stats
 
 __all__ = ["BASELINE_NAMES", "PolicySpec", "ZeroPolicy", "load_policy_spec"]
 
@@ -39,7 +45,8 @@ class ZeroPolicy:
 
 
 class NormalizedModel:
-    """An SB3 model with its VecNormalize observation statistics applied."""
+    """An SB3 model with its VecNormalize observation statistics applied
+    (``obs_normalizer``: an :class:`agents.normalization.NormalizationStats`)."""
 
     def __init__(self, model, obs_normalizer=None):
         self.model = model
@@ -89,17 +96,55 @@ def _model_file(path: Path) -> Path:
     return path / "model.zip" if path.is_dir() else path
 
 
+#: Sub-folders of a run folder that hold models whose ``config.yml`` is the run's.
+_RUN_SUBFOLDERS = ("best", "checkpoints")
+
+
 def read_model_config(model_path: Path) -> dict:
-    file = model_path.with_name("config.yml")
-    if not file.is_file():
+    """``config.yml`` beside the model, or the run folder's for ``best/`` and
+    ``checkpoints/`` models; ``{}`` if there is none."""
+    model_path = Path(model_path)
+    files = [model_path.with_name("config.yml")]
+    if model_path.parent.name in _RUN_SUBFOLDERS:
+        files.append(model_path.parent.parent / "config.yml")
+    file = next((f for f in files if f.is_file()), None)
+    if file is None:
         return {}
     with open(file) as fh:
         return yaml.safe_load(fh) or {}
 
 
+def config_normalizes(config: dict) -> bool:
+    """Whether the run that wrote ``config`` trained with VecNormalize."""
+    return bool((config.get("hyperparams") or {}).get("normalize"))
+
+
+def check_model_files(model_path: Path, config: dict) -> None:
+    """ValueError if the model zip is broken, or if its run normalised observations
+    and no statistics lie beside it."""
+    problem = checkpoint_problem(model_path)
+    if problem is not None:
+        raise ValueError(f"cannot load SB3 model {str(model_path)!r}: {problem}")
+    if find_vecnormalize(model_path) is None and config_normalizes(config):
+        stem = model_path.name[:-4] if model_path.name.endswith(".zip") else model_path.name
+        raise ValueError(
+            f"{str(model_path)!r} was trained on normalised observations (its config.yml "
+            "sets normalize) but no VecNormalize statistics lie beside it; without them "
+            "it would run on raw observations. Copy the run's statistics next to it as "
+            f"{stem}_vecnormalize.npz/.pkl or vecnormalize.npz/.pkl"
+        )
+
+
+def _load_normalizer(model_path: Path, config: dict):
+    stats = find_vecnormalize(model_path)
+    return None if stats is None else load_stats(stats)
+
+
 def load_model(model_path: Path, config: dict):
     """Load an SB3 model (algo from ``config`` or by trying each) plus its obs stats."""
     model_path = _model_file(model_path)
+    check_model_files(model_path, config)
+    normalizer = _load_normalizer(model_path, config)
     algos = [config["algo"]] if config.get("algo") in ALGOS else list(ALGOS)
     model, errors = None, []
     for algo in algos:
@@ -110,11 +155,6 @@ def load_model(model_path: Path, config: dict):
             errors.append(f"{algo}: {exc}")
     if model is None:
         raise ValueError(f"cannot load SB3 model {str(model_path)!r}: {'; '.join(errors)}")
-    stats = find_vecnormalize(model_path)
-    normalizer = None
-    if stats is not None:
-        with open(stats, "rb") as fh:
-            normalizer = pickle.load(fh)
     return NormalizedModel(model, normalizer)
 
 
@@ -144,6 +184,7 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
     env_id = config.get("env_id", default_env)
     if env_id is None:
         raise ValueError(f"{str(path)!r} has no config.yml naming its env; pass --model-env ENV_ID")
+    check_model_files(path, config)
     algo = config.get("algo", "model")
     return PolicySpec(
         label or f"{algo}@{env_id}",

@@ -206,7 +206,12 @@ def test_zoo_copy_ships_model_stats_and_config(tmp_path):
     zoo = tmp_path / "zoo"
     _train(tmp_path, "sac", "DPCrane-v0", extra=["--zoo", "--zoo-dir", str(zoo)])
     shipped = zoo / "DPCrane-v0"
-    assert {p.name for p in shipped.iterdir()} == {"model.zip", "vecnormalize.pkl", "config.yml"}
+    assert {p.name for p in shipped.iterdir()} == {
+        "model.zip",
+        "vecnormalize.pkl",
+        "vecnormalize.npz",
+        "config.yml",
+    }
     cfg = yaml.safe_load((shipped / "config.yml").read_text())
     assert cfg["model_selection"] == "best mean eval return"
     assert load_policy_spec(str(shipped)).env_id == "DPCrane-v0"
