@@ -15,13 +15,6 @@ are read from vecnormalize.npz (plain arrays, no unpickling) when it exists. A
 hyperparameter file may name only env wrappers from agents.wrappers, crane_gym.wrappers
 and gymnasium.wrappers, and only torch.nn / torch.optim classes in its kwargs strings."""
 
-_NO_DEFAULT_SHOWN = (
-    argparse._StoreTrueAction,
-    argparse._StoreFalseAction,
-    argparse._HelpAction,
-    argparse._VersionAction,
-)
-
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Appends ``(default: X)`` only where X is the real default: never for ``None``
@@ -33,7 +26,7 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         if (
             "%(default)" in text
             or "default:" in text
-            or isinstance(action, _NO_DEFAULT_SHOWN)
+            or (action.nargs == 0 and not isinstance(action, argparse.BooleanOptionalAction))
             or default is None
             or default is argparse.SUPPRESS
             or default == []
