@@ -16,6 +16,7 @@ import crane_gym
 
 from .config import resolve_wrapper
 from .normalization import load_stats, npz_path, pickle_path
+from .wrappers import VECTOR_WRAPPERS
 
 __all__ = [
     "NATIVE_MIN_ENVS",
@@ -119,7 +120,7 @@ def _vector_wrappers(wrappers: Sequence[tuple[str, dict]]):
     """The native vector counterparts of ``wrappers``, or ``None`` if one has none."""
     out = []
     for path, kw in wrappers:
-        vector_cls = getattr(resolve_wrapper(path), "VECTOR_WRAPPER", None)
+        vector_cls = VECTOR_WRAPPERS.get(resolve_wrapper(path))
         if vector_cls is None:
             return None
         out.append((vector_cls, dict(kw)))

@@ -9,7 +9,13 @@ import numpy as np
 
 from .scenarios import get_scenario, start_only
 
-__all__ = ["ForceBudget", "ForceBudgetVector", "RandomizedStart", "RandomizedStartVector"]
+__all__ = [
+    "VECTOR_WRAPPERS",
+    "ForceBudget",
+    "ForceBudgetVector",
+    "RandomizedStart",
+    "RandomizedStartVector",
+]
 
 _WRAPPER_STREAM = 0x7A11
 
@@ -107,9 +113,6 @@ class RandomizedStartVector(gym.vector.VectorWrapper):
             options.update(initial_state=states, target=targets)
         return self.env.reset(seed=seed, options=options)
 
-
-#: Scalar wrapper -> native vector counterpart (used by ``agents.envs.make_vec_env``).
-RandomizedStart.VECTOR_WRAPPER = RandomizedStartVector
 
 
 def _budget_penalty(force, budget: float, weight: float, scale: float):
@@ -248,4 +251,5 @@ class ForceBudgetVector(gym.vector.VectorWrapper):
         return obs, np.asarray(rewards, dtype=np.float64) - penalty, terminated, truncated, infos
 
 
-ForceBudget.VECTOR_WRAPPER = ForceBudgetVector
+#: Scalar wrapper -> its native vector counterpart (used by ``agents.envs.make_vec_env``).
+VECTOR_WRAPPERS = {RandomizedStart: RandomizedStartVector, ForceBudget: ForceBudgetVector}

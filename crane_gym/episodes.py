@@ -229,8 +229,14 @@ class EpisodeBook:
         self.episode_steps = np.zeros(n, dtype=np.int64)
         #: Bumped whenever ``state`` or ``measured`` change (what a cached evaluation keys on).
         self.version = 0
+        sc = config.scenario
         self.reference = ReferenceBatch(
-            n, config.scenario.reference, config.scenario.move_duration, target=config.target
+            n,
+            sc.reference,
+            sc.move_duration,
+            target=config.target,
+            waypoints=sc.waypoints,
+            dwell=sc.dwell,
         )
         self.last_input = np.zeros(n)
         self.last_force = np.zeros(n)

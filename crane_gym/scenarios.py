@@ -16,6 +16,7 @@ import numpy as np
 from .disturbances import DrydenGustWind
 from .params import CraneParams, validate_positive
 from .params import finite_real as _real
+from .reference import REFERENCE_KINDS
 
 __all__ = [
     "Scenario",
@@ -28,9 +29,8 @@ __all__ = [
 
 PAPER_ZERO_STATE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 PAPER_NONZERO_STATE = (1.5, 0.4, 0.1, 0.0, 0.1, 0.1)
-#: ``Scenario.reference`` values (waypoint moves need a waypoint list; build a
-#: :class:`~crane_gym.reference.WaypointReference` directly for those).
-SCENARIO_REFERENCES = ("step", "s-curve")
+#: ``Scenario.reference`` values (``"waypoints"`` needs ``Scenario.waypoints``).
+SCENARIO_REFERENCES = REFERENCE_KINDS
 #: How the envs apply a scenario: the "Scenarios" section of ``DPCraneEnv``'s docstring
 #: (inserted there) and of ``docs/SCENARIOS.md``.
 SCENARIO_SEMANTICS = """\
@@ -51,9 +51,12 @@ default, ``"default"``, is the paper's perturbed crane with a step reference.
   controllers of the residual/tuning envs) stay fixed, so the mismatch is real.
   ``info["plant"]`` is the plant of the episode (a dict of floats), ``env.params``
   the same ``CraneParams``. ``force_scale`` stays that of ``params``.
-* **Reference** (``reference``): ``"step"`` to the target, or ``"s-curve"``: a
+* **Reference** (``reference``): ``"step"`` to the target, ``"s-curve"``: a
   :class:`~crane_gym.reference.QuinticReference` from the initial cart position
-  to the target over ``move_duration`` seconds. The observation's error rows,
+  to the target over ``move_duration`` seconds, or ``"waypoints"``: such S-curves
+  through the scenario's ``waypoints`` to the target, each leg followed by
+  ``dwell`` seconds at rest (:class:`~crane_gym.reference.ReferenceBatch`
+  computes all three, per instance). The observation's error rows,
   the reward and the in-loop controllers (with ``[x_d', x_d'']`` as feed-forward)
   use ``X^d(t)``; ``info["reference"]`` is ``X^d`` now.
 * **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` force on
@@ -136,8 +139,10 @@ class Scenario:
 
     ``initial_state``: a fixed 6-state, or ``None`` to draw uniformly within
     ``initial_spread`` around ``[initial_center, 0, 0, 0, 0, 0]``.
-    ``reference``: ``"step"`` or ``"s-curve"`` (a 5th-order rest-to-rest move over
-    ``move_duration`` seconds from the initial position to the target).
+    ``reference``: ``"step"``, ``"s-curve"`` (a 5th-order rest-to-rest move over
+    ``move_duration`` seconds from the initial position to the target) or
+    ``"waypoints"`` (such moves through ``waypoints`` [m] to the target, each leg
+    followed by ``dwell`` seconds at rest).
     ``parameter_ranges``: per-episode plant draws (mismatch) or ``None``.
     ``wind``: :class:`~crane_gym.disturbances.DrydenGustWind` kwargs or ``None``.
     ``sensor_noise``: per-channel std (6) or ``None``; ``sensor_delay``: substeps.
@@ -152,6 +157,8 @@ class Scenario:
     target: float = 1.0
     reference: str = "step"
     move_duration: float = 4.0
+    waypoints: tuple = ()
+    dwell: float = 0.0
     parameter_ranges: ParameterRanges | None = None
     wind: dict | None = None
     sensor_noise: tuple | None = None
@@ -172,6 +179,13 @@ class Scenario:
                 f"{owner}.reference must be one of {SCENARIO_REFERENCES}, got {self.reference!r}"
             )
         validate_positive(owner, "move_duration", self.move_duration)
+        validate_positive(owner, "dwell", self.dwell, allow_zero=True)
+        self._set("waypoints", tuple(_real(owner, "waypoints", w) for w in self.waypoints))
+        if (self.reference == "waypoints") != bool(self.waypoints):
+            raise ValueError(
+                f"{owner}: waypoints are given exactly when reference is 'waypoints', got "
+                f"reference={self.reference!r} and waypoints={self.waypoints!r}"
+            )
         if self.parameter_ranges is not None and not isinstance(
             self.parameter_ranges, ParameterRanges
         ):

@@ -20,7 +20,9 @@ inputs the results equal the reference's, up to the sign of an exact zero
 (``tests/test_vector.py`` compares them with ``==``), and ``physics.py`` stays the
 one place the model is written.
 
-The generated code is compiled with ``exec``, the plant coefficients baked in as
+The generated code can be read: :func:`traced_source` and :func:`acceleration_source`
+return it for a plant, and every batched kernel's :meth:`~_BufferedKernel.sources`
+returns what it compiled. It is compiled with ``exec``, the plant coefficients baked in as
 constants (``repr`` of a float round-trips exactly; the batched kernels bind them to
 0-d arrays, which NumPy takes without converting a Python float per call). The
 float source also compiles with numba, but that did not double the scalar env's
@@ -354,8 +356,9 @@ def _named_literals(src: str) -> tuple[str, dict[str, float]]:
 
 
 def _batched_function(key, make_source: Callable, into_outputs: bool):
-    """``(function, number of buffers)`` of a buffered kernel (cached under ``key``) whose
-    traced source ``make_source()`` gives, or ``False`` when it cannot be traced."""
+    """``(function, number of buffers, source)`` of a buffered kernel (cached under
+    ``key``) whose traced source ``make_source()`` gives, or ``False`` when it cannot
+    be traced."""
     key = ("batched", *key)
     hit = _cache.get(key)
     if hit is None:
@@ -368,7 +371,7 @@ def _batched_function(key, make_source: Callable, into_outputs: bool):
             namespace.update({name: getattr(np, name) for name in (*_UFUNCS.values(), "negative")})
             namespace.update(sin=np.sin, cos=np.cos, tanh=np.tanh)
             exec(compile(src, f"<crane_gym.straight_line batched {key[1]}>", "exec"), namespace)
-            hit = (namespace["_kernel"], n_slots)
+            hit = (namespace["_kernel"], n_slots, src)
         except TypeError:
             hit = False
         _cache[key] = hit
@@ -387,6 +390,7 @@ class _BufferedKernel:
         self._extra = () if shared else tuple(c)
         self._buffers: dict = {}
         self._resolved: dict = {}  # key -> (function, buffers), or None for the reference
+        self._sources: dict = {}  # key -> generated source of the compiled kernels
 
     def _kernel(self, key: tuple, make_source: Callable, into_outputs: bool = False):
         """``(function, buffers)``, or ``None`` to use the reference: for ``N = 1``
@@ -398,11 +402,16 @@ class _BufferedKernel:
         if self.num_envs > 1:
             compiled = _batched_function((*key, self._constants), make_source, into_outputs)
         if compiled is not False:
-            fn, n_slots = compiled
+            fn, n_slots, self._sources[key] = compiled
             self._buffers[key] = [np.empty(self.num_envs) for _ in range(n_slots)]
             kernel = (fn, self._buffers[key])
         self._resolved[key] = kernel
         return kernel
+
+    def sources(self) -> dict[str, str]:
+        """The generated Python source of every kernel compiled so far, by name: what
+        runs, for reading or diffing (``print(env._rk4.sources()[name])``)."""
+        return {" ".join(map(str, key)): src for key, src in self._sources.items()}
 
 
 class BatchedFunction(_BufferedKernel):

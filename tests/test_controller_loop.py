@@ -86,7 +86,9 @@ def test_tuning_action_sets_theta_and_gamma_and_changes_the_force():
 
 
 def test_tuning_resets_gains_and_controller_state():
-    env = DPCraneTuningEnv(DPCraneEnv(), make_controller("nsstc"), tunables=("theta", "gamma", "lambda2"))
+    env = DPCraneTuningEnv(
+        DPCraneEnv(), make_controller("nsstc"), tunables=("theta", "gamma", "lambda2")
+    )
     obs0, _ = env.reset(seed=1, options=OPTIONS)
     for _ in range(5):
         env.step(np.ones(3, dtype=np.float32))

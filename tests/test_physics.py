@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import LARGE_SWING, point_positions
 
 from crane_gym import TABLE2, CraneParams, physics
 from crane_gym.disturbances import PaperMatchedDisturbance, UniformUnmatchedDisturbance
@@ -25,13 +26,6 @@ def point_jacobians(p: CraneParams, th, tp):
     hook = np.array([[1.0, p.L1 * math.cos(th), 0.0], [0.0, p.L1 * math.sin(th), 0.0]])
     payload = hook + np.array([[0.0, 0.0, p.L2 * math.cos(tp)], [0.0, 0.0, p.L2 * math.sin(tp)]])
     return cart, hook, payload
-
-
-def point_positions(p: CraneParams, q):
-    x, th, tp = q
-    hook = np.array([x + p.L1 * math.sin(th), -p.L1 * math.cos(th)])
-    payload = hook + np.array([p.L2 * math.sin(tp), -p.L2 * math.cos(tp)])
-    return np.array([x, 0.0]), hook, payload
 
 
 def convective_accelerations(p: CraneParams, th, wh, tp, wp):
@@ -231,9 +225,6 @@ def test_friction_is_odd_and_opposes_velocity():
 
 
 # Integrator: invariants -------------------------------------------------------------
-LARGE_SWING = (0.0, 0.5, 1.0, 0.8, -1.2, -1.5)  # x, v, th_h, th_h', th_p, th_p'
-
-
 def horizontal_momentum(c, state):
     x, v, th, wh, tp, wp = state
     return c.M_chp * v + c.M_hp_L1 * math.cos(th) * wh + c.mp_L2 * math.cos(tp) * wp

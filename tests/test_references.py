@@ -194,3 +194,48 @@ def test_waypoint_rejects_bad_arguments_naming_the_field(kwargs, field):
 def test_step_rejects_non_finite_target():
     with pytest.raises(ValueError, match=r"StepReference\.target"):
         StepReference(float("nan"))
+
+
+# The envs' batched reference -----------------------------------------------------------
+def test_reference_batch_equals_the_single_references_bit_for_bit():
+    from crane_gym.reference import ReferenceBatch
+
+    starts, targets = np.array([0.0, 0.4, -0.3]), np.array([1.0, 2.5, 0.7])
+    times = np.array([0.0, 0.3, 1.7, 3.99, 4.0, 5.2, 9.0, 12.0])
+    curve = ReferenceBatch(3, "s-curve", 4.0)
+    chain = ReferenceBatch(3, "waypoints", 2.0, waypoints=(1.5, 0.5), dwell=0.5)
+    for batch in (curve, chain):
+        batch.restart(np.ones(3, dtype=bool), starts, targets)
+    for i, (a, b) in enumerate(zip(starts, targets)):
+        single = QuinticReference(a, b, 4.0)
+        legs = WaypointReference(a, (1.5, 0.5, b), leg_duration=2.0, dwell=0.5)
+        for t in times:
+            t_all = np.full(3, t)
+            np.testing.assert_array_equal(curve.state(t_all)[i], single.state(float(t)))
+            assert curve.rate(t_all)[i, 1] == single.acceleration(float(t))
+            np.testing.assert_allclose(chain.state(t_all)[i], legs.state(float(t)), atol=1e-15)
+            np.testing.assert_allclose(chain.rate(t_all)[i, 1], legs.acceleration(float(t)),
+                                       atol=1e-12)
+
+
+def test_waypoint_scenario_runs_through_its_waypoints_in_scalar_and_vector_envs():
+    import gymnasium as gym
+
+    from crane_gym.scenarios import Scenario
+
+    sc = Scenario("tour", "two legs via 2 m", initial_state=(0, 0, 0, 0, 0, 0),
+                  reference="waypoints", waypoints=(2.0,), move_duration=1.0, dwell=0.5)
+    env = gym.make("DPCrane-v0", scenario=sc, control_period=0.01, episode_duration=3.0)
+    vec = gym.make_vec("DPCrane-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       scenario=sc, control_period=0.01, episode_duration=3.0)
+    env.reset(seed=0)
+    vec.reset(seed=0)
+    seen = []
+    for _ in range(300):
+        *_, info = env.step(np.zeros(1, np.float32))
+        *_, vinfo = vec.step(np.zeros((2, 1), np.float32))
+        np.testing.assert_array_equal(info["reference"], vinfo["reference"][0])
+        seen.append(info["reference"][0])
+    assert max(seen) == 2.0 and seen[-1] == 1.0  # reached the waypoint, then the target
+    with pytest.raises(ValueError, match="waypoints"):
+        Scenario("bad", "no waypoints", reference="waypoints")

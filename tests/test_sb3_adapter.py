@@ -4,23 +4,17 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from helpers import TERMINATING
 from stable_baselines3 import PPO
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-from crane_gym import TABLE2
 from crane_gym.sb3 import SB3VecEnv, make_sb3_vec_env
 
 TOL = 1e-12
 N = 3
-TERMINATING = {
-    "params": TABLE2.replace(L1=0.5, L2=0.1),
-    "episode_duration": 0.3,
-    "rail_limits": (-1.0, 2.0),
-    "max_force": 2500.0,
-}
-
-
+#: The shared terminating config with shorter episodes.
+SHORT_TERMINATING = {**TERMINATING, "episode_duration": 0.3}
 def assert_same(want, got, path="value"):
     """Equal nested infos: same keys and types, floats within ``TOL``."""
     if isinstance(want, list):
@@ -69,7 +63,7 @@ def step_both(dummy, adapter, steps, seed=0):
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_adapter_equals_dummy_vec_env_step_for_step(mode):
-    dummy, adapter = pair(autoreset_mode=mode, **TERMINATING)
+    dummy, adapter = pair(autoreset_mode=mode, **SHORT_TERMINATING)
     assert dummy.seed(21) == adapter.seed(21) == [21, 22, 23]
     np.testing.assert_allclose(adapter.reset(), dummy.reset(), rtol=0, atol=TOL)
     assert_same(dummy.reset_infos, adapter.reset_infos, "reset_infos")
@@ -92,7 +86,7 @@ def test_reset_options_and_reseeding_match_dummy_vec_env():
 
 
 def test_vec_normalize_over_both_agrees():
-    dummy, adapter = pair(**TERMINATING)
+    dummy, adapter = pair(**SHORT_TERMINATING)
     norms = [VecNormalize(env, gamma=0.99) for env in (dummy, adapter)]
     for env in norms:
         env.seed(8)

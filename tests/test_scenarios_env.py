@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from gymnasium.utils import seeding
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from helpers import BlowsUpInstanceZero
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
-from test_vector import _BlowsUpInstanceZero
 
 import crane_gym
 from crane_gym import TABLE2
@@ -343,7 +343,7 @@ def test_nan_action_corrupts_no_instance_under_stress():
 
 @pytest.mark.parametrize("name", ["stress", "noisy"])
 def test_a_diverging_instance_terminates_alone_under_a_scenario(name):
-    env = DPCraneVectorEnv(4, scenario=name, matched_disturbance=_BlowsUpInstanceZero())
+    env = DPCraneVectorEnv(4, scenario=name, matched_disturbance=BlowsUpInstanceZero())
     twin = DPCraneVectorEnv(4, scenario=name)
     env.reset(seed=2)
     twin.reset(seed=2)

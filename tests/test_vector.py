@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from helpers import TERMINATING, BlowsUpInstanceZero
 
 import crane_gym
 from crane_gym import TABLE2, physics, straight_line
@@ -18,16 +19,6 @@ from crane_gym.vector import DPCraneVectorEnv
 #: bits when a (N, 6) @ (6,) product takes another BLAS path than (1, 6) @ (6,)).
 TOL = 1e-12
 N = 4
-#: Short ropes, a short rail, short episodes and a strong actuator: random bang-bang
-#: actions hit both termination reasons and the time limit many times in 1000 steps.
-TERMINATING = {
-    "params": TABLE2.replace(L1=0.5, L2=0.1),
-    "episode_duration": 1.0,
-    "rail_limits": (-1.0, 2.0),
-    "max_force": 2500.0,
-}
-
-
 def assert_tree_close(expected, actual, path="info"):
     """Vector info dicts equal: same keys and masks, values within ``TOL``."""
     assert expected.keys() == actual.keys(), (path, sorted(expected), sorted(actual))
@@ -297,20 +288,8 @@ def test_nan_in_one_action_raises_and_corrupts_no_instance():
         np.testing.assert_array_equal(a[4]["state"], b[4]["state"])
 
 
-class _BlowsUpInstanceZero(PaperMatchedDisturbance):
-    """The paper's matched force, but infinite for instance 0 after 25 ms."""
-
-    capabilities = frozenset()  # no longer a function of time alone
-
-    def force(self, t):
-        f = super().force(t)
-        if isinstance(t, np.ndarray) and t.size == N:
-            f = np.where((np.arange(N) == 0) & (t > 0.025), np.inf, f)
-        return f
-
-
 def test_a_diverging_instance_terminates_alone():
-    env = DPCraneVectorEnv(N, matched_disturbance=_BlowsUpInstanceZero())
+    env = DPCraneVectorEnv(N, matched_disturbance=BlowsUpInstanceZero())
     twin = DPCraneVectorEnv(N)
     env.reset(seed=2)
     twin.reset(seed=2)
@@ -484,3 +463,12 @@ def test_integrator_reuses_the_controllers_trigonometry_only_for_the_true_state(
     env.step(np.zeros((3, 1), np.float32))
     kernels = env.unwrapped._rk4._buffers if hasattr(env, "unwrapped") else env._rk4._buffers
     assert (("accelerations", False, "given trig") in kernels) == shared
+
+
+def test_generated_integrator_source_is_inspectable():
+    env = DPCraneVectorEnv(4)
+    env.reset(seed=0)
+    env.step(np.zeros((4, 1)))
+    sources = env.integrator_sources()
+    assert sources and all(src.startswith("def _kernel(") for src in sources.values())
+    compile(next(iter(sources.values())), "<kernel>", "exec")  # it is the code that runs

@@ -4,13 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from test_physics import LARGE_SWING, point_positions
+from helpers import LARGE_SWING, NO_UNMATCHED, point_positions, simulate_with_work
 
 from crane_gym import TABLE2, physics
 from crane_gym.disturbances import DrydenGustWind, NoWind, UniformUnmatchedDisturbance
 from crane_gym.sensors import GaussianStateNoise, PerfectSensor, SensorChain, StateDelay
-
-NO_UNMATCHED = (0.0, 0.0, 0.0)
 
 
 def gust_series(wind, times):
@@ -243,45 +241,6 @@ def test_constant_wind_static_equilibrium_matches_statics(wind_force):
     off = (0.7, 0.0, th * 0.9, 0.0, tp, 0.0)
     acc_off = physics.derivatives(math, c, off, -wind_force, 0.0, NO_UNMATCHED, wind_force)
     assert abs(acc_off[3]) > 1e-3  # a wrong angle is not an equilibrium
-
-
-def simulate_with_work(
-    c, state, dt, steps, input_of_time, wind_of_time=None, unmatched_of_time=None, matched=None
-):
-    """RK4 run with the work of every non-conservative input integrated alongside,
-    using the RK4 stage weights on ``physics.mechanical_power`` (as
-    ``tests/test_physics.py``): ``E - E0 - W`` is then an O(dt^4) quantity.
-
-    Inputs are callables of the substep start time, held over the substep. Returns
-    ``(residual, scale, energies)``: the largest ``|E - E0 - W|``, ``E0 + int |P| dt``
-    and the energy after each step.
-    """
-    E0 = physics.energy(math, c, state)
-    work = total = residual = 0.0
-    energies = np.empty(steps)
-    for k in range(steps):
-        t, half = k * dt, 0.5 * dt
-        u = input_of_time(t)
-        wind = None if wind_of_time is None else wind_of_time(t)
-        D = NO_UNMATCHED if unmatched_of_time is None else unmatched_of_time(t)
-        d0, dh, d1 = (0.0, 0.0, 0.0) if matched is None else (matched(t + s) for s in (0, half, dt))
-        k1 = physics.derivatives(math, c, state, u, d0, D, wind)
-        s2 = tuple(s + half * q for s, q in zip(state, k1))
-        k2 = physics.derivatives(math, c, s2, u, dh, D, wind)
-        s3 = tuple(s + half * q for s, q in zip(state, k2))
-        k3 = physics.derivatives(math, c, s3, u, dh, D, wind)
-        s4 = tuple(s + dt * q for s, q in zip(state, k3))
-        powers = [
-            physics.mechanical_power(math, c, s, u, d, D, wind)
-            for s, d in ((state, d0), (s2, dh), (s3, dh), (s4, d1))
-        ]
-        step_work = dt / 6.0 * (powers[0] + 2 * powers[1] + 2 * powers[2] + powers[3])
-        work += step_work
-        total += abs(step_work)
-        state = physics.rk4_step(math, c, state, u, dt, t, matched, D, wind)
-        energies[k] = physics.energy(math, c, state)
-        residual = max(residual, abs(energies[k] - E0 - work))
-    return residual, E0 + total, energies
 
 
 def test_work_energy_balance_with_gusty_wind_on():

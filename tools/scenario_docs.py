@@ -65,7 +65,12 @@ def _sensors(s: Scenario, dt: float) -> str:
 
 def scenario_row(s: Scenario, dt: float = DEFAULT_DT) -> str:
     """One table row (``|`` in a description is escaped, it would split the cell)."""
-    reference = "step" if s.reference == "step" else f"S-curve over {s.move_duration:g} s"
+    reference = {
+        "step": "step",
+        "s-curve": f"S-curve over {s.move_duration:g} s",
+        "waypoints": f"S-curves via {list(s.waypoints)} ({s.move_duration:g} s legs, "
+        f"{s.dwell:g} s dwell)",
+    }[s.reference]
     mismatch = "-" if s.parameter_ranges is None else "per episode (ranges below)"
     rate = "-" if s.rate_limit is None else f"{s.rate_limit:g} N/s (V/s)"
     cells = [

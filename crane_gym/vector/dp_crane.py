@@ -255,6 +255,11 @@ class DPCraneVectorEnv(VectorEnv):
         """``dX^d/dt`` rows ``[x_d', x_d'', 0, 0, 0, 0]`` at times ``t`` (``None`` for a step)."""
         return self.book.reference_rate(t)
 
+    def integrator_sources(self) -> dict[str, str]:
+        """The generated source of the batched RK4 kernels compiled so far (they are
+        made on first use; see :mod:`crane_gym.straight_line`)."""
+        return self._rk4.sources()
+
     def force_of_input(self, u, v):
         """``(N,)`` cart forces [N] that inputs ``u`` give at cart speeds ``v``."""
         return self.actuator.force_from_input(self._actuator_params, u, v)
