@@ -176,8 +176,10 @@ class CraneConfig:
     ) -> CraneConfig:
         """Validate the env keywords (documented in ``DPCraneEnv``) and build the parts."""
         params = _check_params("params", params)
-        nominal = (
-            params if nominal_params is None else _check_params("nominal_params", nominal_params)
+        # The plant and the model the controllers know are separate names: changing the
+        # plant alone makes a mismatch, as a robustness study means it.
+        nominal = _check_params(
+            "nominal_params", TABLE2 if nominal_params is None else nominal_params
         )
         scenario = get_scenario(scenario)
         perturbed = _strict_bool("perturbed", perturbed)

@@ -192,3 +192,17 @@ def test_voltage_mode_applies_the_baseline_force_through_eq9():
     force = crane.params.voltage_gain * info["input"] - crane.params.back_emf_damping * v_start
     assert not terminated
     assert force == pytest.approx(info["controller"]["baseline_force"], abs=0.5)
+
+
+def test_a_plant_change_alone_leaves_the_controllers_nominal_model_alone():
+    from crane_gym import TABLE2
+
+    heavy = TABLE2.replace(m_p=9.0)
+    env = gym.make("DPCraneResidual-v0", params=heavy)
+    assert env.unwrapped.env.params == heavy
+    assert env.unwrapped.controller.nominal_params == TABLE2 == env.unwrapped.nominal_params
+    told = gym.make("DPCraneResidual-v0", params=heavy, nominal_params=heavy)
+    assert told.unwrapped.controller.nominal_params == heavy
+    vec = gym.make_vec("DPCraneResidual-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       params=heavy)
+    assert vec.unwrapped.controller.nominal_params == TABLE2

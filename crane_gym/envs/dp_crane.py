@@ -162,7 +162,7 @@ class DPCraneEnv(gym.Env):
     | argument | default | meaning |
     |---|---|---|
     | ``params`` | ``TABLE2`` | plant :class:`~crane_gym.params.CraneParams` |
-    | ``nominal_params`` | ``params`` | model known to observers/controllers |
+    | ``nominal_params`` | ``TABLE2`` | model known to observers/controllers (see below) |
     | ``perturbed`` | ``True`` | paper Assumption 4 disturbances and friction |
     | ``friction`` | ``perturbed`` | eq. (7) friction on the cart |
     | ``matched_disturbance`` | paper's ``2 sin 3t + cos t + 2`` | object with ``force(t)`` |
@@ -180,6 +180,12 @@ class DPCraneEnv(gym.Env):
     | ``wind`` | scenario's (none) | payload wind, an object with ``reset``/``sample`` |
     | ``sensor`` | scenario's (perfect) | sensor model with ``reset``/``measure`` |
     | ``rate_limit`` | scenario's (none) | actuator slew limit [N/s or V/s] |
+
+    ``params`` is the plant; ``nominal_params`` is the model the controllers of the
+    controller-loop envs are designed on (and observation row 6 uses). They are
+    separate on purpose: ``params=TABLE2.replace(m_p=9)`` alone is a heavier payload
+    the controllers do *not* know about (a mismatch); pass ``nominal_params=`` too
+    for a controller that knows it.
 
     Bad arguments raise ``ValueError`` naming the field: an unknown scenario (the
     message lists the names), a scenario whose target, fixed initial state or
