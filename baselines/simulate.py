@@ -18,7 +18,7 @@ import numpy as np
 from crane_gym.actuator import DEFAULT_MAX_FORCE
 from crane_gym.disturbances import NoUnmatchedDisturbance, UniformUnmatchedDisturbance
 from crane_gym.params import TABLE2, CraneParams
-from crane_gym.recording import INTERNALS, BatchRecord, BatchRecorder
+from crane_gym.recording import INTERNALS, BatchRecord, run_batch
 from crane_gym.vector.controller_loop import DPCraneResidualVectorEnv
 
 __all__ = ["BatchRecord", "simulate"]
@@ -63,19 +63,12 @@ def simulate(
         control_period=controller.dt,
         episode_duration=duration,
     )
-    seeds = [int(s) for s in np.broadcast_to(np.asarray(seeds), (n,))]
-    env.reset(seed=seeds, options={"initial_state": x0, "target": target})
-    steps = env.config.max_substeps
-    recorder = BatchRecorder(env, steps, lambda: {k: getattr(controller, k) for k in INTERNALS})
-    zero = np.zeros((n, 1))
-    for _ in range(steps):
-        *_, terminated, truncated, info = env.step(zero)
-        recorder.episode_end(terminated | truncated, info)
-        if progress is not None:
-            progress(1)
-        if not recorder.recording.any():
-            break
-    recorder.close()
-    record = recorder.record()
+    record, _ = run_batch(
+        env,
+        seeds,
+        options={"initial_state": x0, "target": target},
+        internals=lambda: {k: getattr(controller, k) for k in INTERNALS},
+        progress=progress,
+    )
     record.target = float(target)
     return record

@@ -5,7 +5,8 @@
 produce it), and :meth:`BatchRecord.trajectory` turns one run into a
 :class:`~crane_gym.metrics.Trajectory` for the frozen metrics.
 
-* :class:`BatchRecorder` listens to a native vector env (``N`` runs at once);
+* :class:`BatchRecorder` listens to a native vector env (``N`` runs at once), and
+  :func:`run_batch` runs one episode per instance with it;
 * :class:`EpisodeRecorder` listens to a scalar env, one episode at a time.
 
 Both record the true state at each substep's start, the cart force applied over it
@@ -23,7 +24,7 @@ import numpy as np
 
 from .metrics import Trajectory
 
-__all__ = ["INTERNALS", "BatchRecord", "BatchRecorder", "EpisodeRecorder"]
+__all__ = ["INTERNALS", "BatchRecord", "BatchRecorder", "EpisodeRecorder", "run_batch"]
 
 #: Controller internals a record keeps (NaN where no controller provides them).
 INTERNALS = ("xi", "w", "u_eq", "u_sw")
@@ -207,3 +208,40 @@ class EpisodeRecorder:
             xi=np.asarray(xi) if xi else None,
             extras={"unmatched": np.asarray(self.unmatched)},
         )
+
+
+def run_batch(
+    env,
+    seeds,
+    predict: Callable[[np.ndarray], np.ndarray] | None = None,
+    *,
+    options: dict | None = None,
+    internals: Callable[[], dict] | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[BatchRecord, np.ndarray]:
+    """One episode per instance of the native vector ``env`` (``NEXT_STEP`` autoreset),
+    seeded with ``seeds`` (one per instance), recorded at every substep; returns the
+    record and the ``(N,)`` episode returns.
+
+    ``predict(obs) -> actions`` chooses the actions (``None``: zero actions, e.g. a
+    controller-loop env running its controller alone); ``options`` are the reset
+    options of every instance; ``progress(steps)`` is called after each env step.
+    """
+    n = env.num_envs
+    seeds = [int(s) for s in np.broadcast_to(np.asarray(seeds), (n,))]
+    recorder = BatchRecorder(env, env.config.max_substeps, internals)
+    obs, _ = env.reset(seed=seeds, options=options)
+    recorder.target = env.target.copy()
+    zero = np.zeros((n, *env.single_action_space.shape), dtype=np.float32)
+    returns = np.zeros(n)
+    try:
+        while recorder.recording.any():
+            actions = zero if predict is None else predict(obs)
+            obs, rewards, terminated, truncated, info = env.step(actions)
+            returns += np.where(recorder.recording, rewards, 0.0)
+            recorder.episode_end(terminated | truncated, info)
+            if progress is not None:
+                progress(1)
+    finally:
+        recorder.close()
+    return recorder.record(), returns
