@@ -184,8 +184,14 @@ class CraneConfig:
         scenario = get_scenario(scenario)
         perturbed = _strict_bool("perturbed", perturbed)
         friction = perturbed if friction is None else _strict_bool("friction", friction)
-        matched = cls._matched(matched_disturbance, perturbed)
-        unmatched = cls._unmatched(unmatched_disturbance, perturbed)
+        matched = cls._part(
+            "matched_disturbance", matched_disturbance, perturbed,
+            PaperMatchedDisturbance, NoMatchedDisturbance, MatchedDisturbance,
+        )  # fmt: skip
+        unmatched = cls._part(
+            "unmatched_disturbance", unmatched_disturbance, perturbed,
+            UniformUnmatchedDisturbance, NoUnmatchedDisturbance, UnmatchedDisturbance,
+        )  # fmt: skip
         actuator = cls._actuator(action_mode, max_force, max_voltage, rate_limit, scenario)
         dt, n_substeps, max_substeps, duration = _timing(dt, control_period, episode_duration)
         constraints = ConstraintMonitor(rail_limits)
@@ -230,18 +236,12 @@ class CraneConfig:
 
     # Construction helpers -------------------------------------------------
     @staticmethod
-    def _matched(disturbance, perturbed: bool):
-        if disturbance is None:
-            return PaperMatchedDisturbance() if perturbed else NoMatchedDisturbance()
-        _check_part("matched_disturbance", disturbance, MatchedDisturbance)
-        return disturbance
-
-    @staticmethod
-    def _unmatched(disturbance, perturbed: bool):
-        if disturbance is None:
-            return UniformUnmatchedDisturbance() if perturbed else NoUnmatchedDisturbance()
-        _check_part("unmatched_disturbance", disturbance, UnmatchedDisturbance)
-        return disturbance
+    def _part(name: str, given, perturbed: bool, paper, none, protocol):
+        """A user's part (checked against ``protocol``), or the paper's or none."""
+        if given is None:
+            return paper() if perturbed else none()
+        _check_part(name, given, protocol)
+        return given
 
     @staticmethod
     def _actuator(action_mode, max_force, max_voltage, rate_limit, scenario) -> Actuator:

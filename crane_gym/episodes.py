@@ -34,6 +34,7 @@ from .reference import ReferenceBatch
 
 __all__ = [
     "BLOW_UP",
+    "SubstepListeners",
     "EPISODE_STREAMS",
     "OBSERVATION_NAMES",
     "EpisodeBook",
@@ -129,6 +130,25 @@ def checked_actions(actions, num_envs: int, size: int, stepping=None, *, single=
             "no instance was stepped"
         )
     return a
+
+
+class SubstepListeners:
+    """The substep-listener registry of an env (its integrator calls each listener)."""
+
+    def add_substep_listener(self, listener: Callable) -> None:
+        """Call ``listener`` at every substep (the env's docs give its arguments)."""
+        if not callable(listener):
+            raise ValueError(f"a substep listener must be callable, got {listener!r}")
+        self._listeners = [*self.substep_listeners, listener]
+
+    def remove_substep_listener(self, listener: Callable) -> None:
+        listeners = list(self.substep_listeners)
+        listeners.remove(listener)
+        self._listeners = listeners
+
+    @property
+    def substep_listeners(self) -> list:
+        return getattr(self, "_listeners", [])
 
 
 class MatchedForceTable:

@@ -26,6 +26,7 @@ from ..episodes import (
     OBSERVATION_NAMES,
     EpisodeBook,
     HeldUnmatched,
+    SubstepListeners,
     checked_actions,
     scalar_info,
 )
@@ -67,7 +68,7 @@ def _rk4_or_none(c, state, u, dt, t, matched, unmatched, payload_force=None):
         raise
 
 
-class DPCraneEnv(gym.Env):
+class DPCraneEnv(SubstepListeners, gym.Env):
     r"""
     ## Description
 
@@ -220,7 +221,6 @@ class DPCraneEnv(gym.Env):
         self._unmatched = HeldUnmatched(
             config.unmatched_disturbance, config.dt, config.max_substeps + config.n_substeps
         )
-        self._listeners: list[SubstepListener] = []
         self._renderer = None
         self._spec = None
 
@@ -279,16 +279,6 @@ class DPCraneEnv(gym.Env):
         """The cart force [N] that input ``u`` gives at cart speed ``v`` on this episode's plant."""
         return self.actuator.force_from_input(self.params, u, v)
 
-    # Substep listeners ------------------------------------------------------
-    def add_substep_listener(self, listener: SubstepListener) -> None:
-        """Call ``listener(state, applied_input, t, unmatched)`` at every substep."""
-        if not callable(listener):
-            raise ValueError(f"a substep listener must be callable, got {listener!r}")
-        self._listeners.append(listener)
-
-    def remove_substep_listener(self, listener: SubstepListener) -> None:
-        self._listeners.remove(listener)
-
     # Gymnasium API --------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -346,7 +336,7 @@ class DPCraneEnv(gym.Env):
         c, dt = self.coefs, self.dt
         matched = self.matched_disturbance.force
         wind, sensor, actuator = self.wind, self.sensor, self.actuator
-        listeners = self._listeners
+        listeners = self.substep_listeners
         max_change = actuator.max_change(dt)
         diverged = False
         substep = int(book.substep[0])

@@ -57,6 +57,7 @@ from ..episodes import (
     EpisodeBook,
     HeldUnmatched,
     MatchedForceTable,
+    SubstepListeners,
     checked_actions,
     vector_info,
 )
@@ -82,7 +83,7 @@ def _read_only(view: np.ndarray) -> np.ndarray:
     return view
 
 
-class DPCraneVectorEnv(VectorEnv):
+class DPCraneVectorEnv(SubstepListeners, VectorEnv):
     """``num_envs`` independent DPCrane instances stepped together (see the module docstring).
 
     Takes every keyword of :class:`~crane_gym.envs.dp_crane.DPCraneEnv`; ``params``
@@ -143,7 +144,6 @@ class DPCraneVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=bool)
         self._never_reset = np.ones(n, dtype=bool)
         self._sample_t = np.zeros(n)
-        self._listeners: list[VectorSubstepListener] = []
         self._renderer = None
 
     def _expose(self, config: CraneConfig) -> None:
@@ -263,16 +263,6 @@ class DPCraneVectorEnv(VectorEnv):
     def force_of_input(self, u, v):
         """``(N,)`` cart forces [N] that inputs ``u`` give at cart speeds ``v``."""
         return self.actuator.force_from_input(self._actuator_params, u, v)
-
-    # Substep listeners ------------------------------------------------------
-    def add_substep_listener(self, listener: VectorSubstepListener) -> None:
-        """Call ``listener(state, applied_input, t, unmatched, active)`` at every substep."""
-        if not callable(listener):
-            raise ValueError(f"a substep listener must be callable, got {listener!r}")
-        self._listeners.append(listener)
-
-    def remove_substep_listener(self, listener: VectorSubstepListener) -> None:
-        self._listeners.remove(listener)
 
     # Seeding and reset ----------------------------------------------------
     def _seeds(self, seed) -> list[int | None]:
@@ -396,7 +386,7 @@ class DPCraneVectorEnv(VectorEnv):
         matched = self.matched_disturbance.force
         table = self._matched_table
         wind, sensor, actuator = self.wind, self.sensor, self.actuator
-        listeners = self._listeners
+        listeners = self.substep_listeners
         max_change = actuator.max_change(dt)
         active = active.copy()
         diverged = np.zeros(self.num_envs, dtype=bool)
