@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SlidingModeController
 from .params import ISMCParams
+from .sliding_mode import SlidingModeController
 
 __all__ = ["ISMC"]
 

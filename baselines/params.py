@@ -47,10 +47,17 @@ TABLE3_STATE_FEEDBACK = (105.0, 190.0, -2000.0, -815.0, 55.0, 60.0)
 FORMULATIONS = ("linearized", "paper")
 
 
-def _vector6(owner: str, name: str, value) -> tuple[float, ...]:
-    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+def vector6(owner: str, name: str, value, nonnegative: bool = False) -> tuple[float, ...]:
+    """``value`` as 6 floats; ``ValueError`` naming ``owner.name`` unless they are
+    finite (and ``>= 0`` if ``nonnegative``)."""
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.zeros(0)
     if arr.shape != (6,) or not np.isfinite(arr).all():
         raise ValueError(f"{owner}.{name} must be 6 finite numbers, got {value!r}")
+    if nonnegative and (arr < 0.0).any():
+        raise ValueError(f"{owner}.{name} must be >= 0 in every component, got {value!r}")
     return tuple(float(v) for v in arr)
 
 
@@ -81,8 +88,8 @@ class SurfaceParams:
     min_gamma_b: float = 0.05
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "Gamma", _vector6("SurfaceParams", "Gamma", self.Gamma))
-        object.__setattr__(self, "F", _vector6("SurfaceParams", "F", self.F))
+        object.__setattr__(self, "Gamma", vector6("SurfaceParams", "Gamma", self.Gamma))
+        object.__setattr__(self, "F", vector6("SurfaceParams", "F", self.F))
         if self.formulation not in FORMULATIONS:
             raise ValueError(
                 f"SurfaceParams.formulation must be one of {FORMULATIONS}, got {self.formulation!r}"
@@ -94,30 +101,45 @@ class SurfaceParams:
 TABLE3_SURFACE = SurfaceParams()
 
 
-class _GainParams:
-    """Shared validation and ``replace`` for the controller parameter dataclasses."""
+class Params:
+    """Shared validation and ``replace`` of the controller parameter dataclasses."""
 
-    #: Gains that must be finite and >= 0.
+    #: Fields that must be finite and >= 0.
     _NON_NEGATIVE: tuple[str, ...] = ()
+
+    def _validate(self) -> None:
+        for name in self._NON_NEGATIVE:
+            validate_positive(type(self).__name__, name, getattr(self, name), allow_zero=True)
+
+    def _check_names(self, changes, allowed: set[str]) -> None:
+        unknown = set(changes) - allowed
+        if unknown:
+            raise ValueError(
+                f"{type(self).__name__} has no field(s) {sorted(unknown)}; "
+                f"allowed: {sorted(allowed)}"
+            )
+
+    def replace(self, **changes):
+        """A validated copy with ``changes``."""
+        self._check_names(changes, {f.name for f in fields(self)})
+        return replace(self, **changes)
+
+
+class _GainParams(Params):
+    """The paper's controllers: a sliding surface and their switching gains."""
 
     def _validate(self) -> None:
         if not isinstance(self.surface, SurfaceParams):
             raise ValueError(
                 f"{type(self).__name__}.surface must be a SurfaceParams, got {self.surface!r}"
             )
-        for name in self._NON_NEGATIVE:
-            validate_positive(type(self).__name__, name, getattr(self, name), allow_zero=True)
+        super()._validate()
 
     def replace(self, **changes):
         """A validated copy with ``changes``; surface fields may be given directly too."""
         own = {f.name for f in fields(self)}
         surface_names = {f.name for f in fields(SurfaceParams)}
-        unknown = set(changes) - own - surface_names
-        if unknown:
-            raise ValueError(
-                f"{type(self).__name__} has no field(s) {sorted(unknown)}; "
-                f"allowed: {sorted(own | surface_names)}"
-            )
+        self._check_names(changes, own | surface_names)
         surface_changes = {k: changes.pop(k) for k in list(changes) if k in surface_names}
         if surface_changes:
             changes["surface"] = replace(changes.get("surface", self.surface), **surface_changes)

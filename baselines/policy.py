@@ -1,4 +1,4 @@
-"""Any paper controller as an SB3-style policy: ``predict(obs) -> (action, state)``.
+"""Any baseline controller as an SB3-style policy: ``predict(obs) -> (action, state)``.
 
 It runs on ``DPCraneEnv`` observations (single ``(8,)`` or batched ``(N, 8)``), so
 the evaluation code that runs a trained SB3 model runs the baselines unchanged:
@@ -22,14 +22,14 @@ import numpy as np
 from crane_gym.actuator import DEFAULT_MAX_FORCE, Actuator
 from crane_gym.params import TABLE2, CraneParams
 
-from .base import SlidingModeController
+from .base import Controller
 from .registry import make_controller
 
 __all__ = ["ControllerPolicy"]
 
 
 class ControllerPolicy:
-    """Wraps a :class:`~baselines.base.SlidingModeController` as a policy.
+    """Wraps a :class:`~baselines.base.Controller` as a policy.
 
     Args:
         controller: the controller (its ``dt`` must equal the env's control period).
@@ -45,12 +45,12 @@ class ControllerPolicy:
 
     def __init__(
         self,
-        controller: SlidingModeController,
+        controller: Controller,
         actuator: Actuator | None = None,
         nominal_params: CraneParams = TABLE2,
     ):
-        if not isinstance(controller, SlidingModeController):
-            raise ValueError(f"controller must be a SlidingModeController, got {controller!r}")
+        if not isinstance(controller, Controller):
+            raise ValueError(f"controller must be a baselines Controller, got {controller!r}")
         self.controller = controller
         self.actuator = Actuator("force", DEFAULT_MAX_FORCE) if actuator is None else actuator
         self.nominal_params = nominal_params

@@ -30,7 +30,7 @@ from crane_gym.envs.dp_crane import first_episode_stream
 from crane_gym.metrics import Trajectory
 from crane_gym.params import TABLE2, CraneParams
 
-from .base import SlidingModeController
+from .base import Controller
 
 __all__ = ["BatchRecord", "simulate"]
 
@@ -75,7 +75,7 @@ class BatchRecord:
 
 
 def simulate(
-    controller: SlidingModeController,
+    controller: Controller,
     initial_states,
     *,
     target: float = 1.0,

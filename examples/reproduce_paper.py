@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from tqdm import tqdm
 
-from baselines import CONTROLLERS, TABLE3_NSSTC, make_controller
+from baselines import PAPER_CONTROLLERS, TABLE3_NSSTC, make_controller
 from baselines.simulate import simulate
 from crane_gym import metrics, physics
 from crane_gym.actuator import DEFAULT_MAX_FORCE
@@ -1012,7 +1012,7 @@ def collect(s: Settings) -> dict:
     data["min_gamma_b"] = min_gamma_b({**runs, **abl_runs})
     data["gamma_b0"] = make_controller("nsstc").gamma_b0
     data["unmatched_period"] = DPCraneEnv().unmatched_disturbance.period
-    assert set(CONTROLLERS) == set(NAMES)
+    assert set(PAPER_CONTROLLERS) == set(NAMES)
     return data
 
 

@@ -9,6 +9,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import crane_gym  # registers the envs
+import crane_gym.physics
 from baselines import (
     ISMC,
     MSTC,
@@ -19,9 +20,12 @@ from baselines import (
     ControllerPolicy,
     NSSTCParams,
     SurfaceParams,
+    designed_surface,
     make_controller,
 )
 from baselines.simulate import simulate
+from crane_gym import metrics
+from crane_gym.disturbances import NoUnmatchedDisturbance
 from crane_gym.envs.dp_crane import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, DPCraneEnv
 
 NAMES = ("ismc", "mstc", "nsstc")
@@ -232,3 +236,72 @@ def test_policy_predict_under_gym_make_matches_the_in_loop_controller():
     assert actions.shape == (2, 1) and state is None
     with pytest.raises(ValueError, match="control_period"):
         ControllerPolicy.from_env(gym.make("DPCrane-v0"), "nsstc")
+
+
+# The designed sliding surface ---------------------------------------------------------
+def _closed_loop_poles(F):
+    A, B = crane_gym.physics.linearize(crane_gym.TABLE2)
+    poles = np.linalg.eigvals(A - np.outer(B, F))
+    return np.sort_complex(poles[poles.imag >= 0.0])  # one of each conjugate pair
+
+
+def test_designed_surface_gain_and_poles_are_pinned():
+    """The numbers ``baselines.design.designed_surface`` quotes (``python -m baselines``)."""
+    F = np.array(designed_surface().F)
+    np.testing.assert_allclose(F, [250, 403, -2957, -109, 1650, 99.17], rtol=5e-4)
+    want = np.sort_complex(np.array([-4.875, -1.111, -0.7316 + 6.908j, -0.6686 + 1.536j]))
+    np.testing.assert_allclose(_closed_loop_poles(F), want, rtol=5e-4)
+    table3 = _closed_loop_poles(TABLE3_STATE_FEEDBACK)
+    assert table3.real.max() == pytest.approx(-0.1156, rel=5e-4)  # Table 3's slowest pair
+    np.testing.assert_allclose(np.abs(table3[-1].imag), 6.637, rtol=5e-4)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_surface_designed_replaces_only_f(name):
+    table3, designed = make_controller(name), make_controller(name, surface="designed")
+    assert make_controller(name, surface="table3").surface == table3.surface
+    assert table3.surface.F == TABLE3_STATE_FEEDBACK  # the paper's numbers stay unchanged
+    assert designed.surface.F == designed_surface().F != TABLE3_STATE_FEEDBACK
+    assert designed.surface.Gamma == TABLE3_GAMMA
+    for gain in designed.TUNABLES:
+        assert getattr(designed.params, gain) == getattr(table3.params, gain)
+    paper = make_controller(name, surface="designed", formulation="paper")
+    assert paper.surface.formulation == "paper" and paper.surface.F == designed.surface.F
+    heavier = crane_gym.TABLE2.replace(m_p=9.0)  # designed on the nominal model it is given
+    assert make_controller(name, surface="designed", nominal_params=heavier).surface.F != (
+        designed.surface.F
+    )
+    with pytest.raises(ValueError, match="surface"):
+        make_controller(name, surface="lqr")
+
+
+@pytest.mark.parametrize("env_id", ["DPCraneResidual-v0", "DPCraneTuning-v0"])
+def test_controller_kwargs_select_the_designed_surface_in_every_env(env_id):
+    kwargs = {"baseline": "nsstc", "controller_kwargs": {"surface": "designed"}}
+    scalar = gym.make(env_id, **kwargs).unwrapped.controller
+    vector = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    for c in (scalar, vector.unwrapped.controller):
+        assert c.surface.F == designed_surface().F
+
+
+def test_nsstc_with_the_designed_surface_settles_within_5_s():
+    """Zero state, 1 m step, friction and the matched disturbance on, the unmatched one
+    ablated: the designed surface settles into the 2 % band; Table 3's does not in 6 s."""
+    settling = {}
+    for surface in ("designed", "table3"):
+        env = gym.make(
+            "DPCraneResidual-v0",
+            controller_kwargs={"surface": surface},
+            scenario="paper-zero",
+            unmatched_disturbance=NoUnmatchedDisturbance(),
+            episode_duration=6.0,
+        )
+        env.reset(seed=0)
+        t, x, done = [0.0], [0.0], False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(1))
+            t.append(info["time"])
+            x.append(info["state"][0])
+            done = terminated or truncated
+        settling[surface] = metrics.settling_time(t, np.array(x) - 1.0, 0.02)
+    assert settling["designed"] <= 5.0 and settling["table3"] == np.inf

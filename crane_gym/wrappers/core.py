@@ -47,6 +47,8 @@ DEFAULT_RANGES: dict[str, tuple[float, float]] = {
     "lambda4": (0.0, 10.0),
     "k": (0.0, 60.0),  # ISMC, [0, 2 x default]
     "eta": (0.0, 60.0),
+    "kp": (0.0, 400.0),  # cart PD [N/m], [0, 2 x default]
+    "kd": (0.0, 400.0),  # [N s/m]
 }
 #: Lowest value each tunable may take (theta >= 2, gains >= 0).
 _MINIMUM = {"theta": 2.0}
@@ -95,6 +97,8 @@ class TuningSpec:
     ) -> TuningSpec:
         """Validate ``tunables`` against ``allowed`` (the controller's ``TUNABLES``) and
         merge ``ranges`` over :data:`DEFAULT_RANGES`; ``ValueError`` on bad input."""
+        if not allowed:
+            raise ValueError("this controller has no tunable gains (its TUNABLES is empty)")
         if isinstance(tunables, str):
             tunables = (tunables,)
         names = tuple(tunables)

@@ -28,11 +28,11 @@ def reference_rate(reference, ref_state: np.ndarray, t):
 
 def _resolve_controller(controller, crane: DPCraneEnv):
     """A controller instance, or a name built with the crane's nominal model and ``dt``."""
-    from baselines import SlidingModeController, make_controller
+    from baselines import Controller, make_controller
 
     if isinstance(controller, str):
         return make_controller(controller, nominal_params=crane.nominal_params, dt=crane.dt)
-    if not isinstance(controller, SlidingModeController):
+    if not isinstance(controller, Controller):
         raise ValueError(
             f"controller must be a baselines controller or one of 'ismc', 'mstc', 'nsstc', "
             f"got {controller!r}"
