@@ -68,6 +68,9 @@ class LQIParams(Params):
 
     ``max_force`` [N] is the actuator limit the controller assumes: it saturates its
     force there and integrates conditionally (anti-windup, see :class:`~baselines.LQI`).
+    Give the env's limit when it is not the default 250 N
+    (``controller_kwargs={"max_force": ...}``); in voltage mode it is a force bound
+    of the controller's own. ``bumpless_start``: see :class:`~baselines.LQI`.
     """
 
     Q: tuple = (3.0, 3.0, 10.0, 1.0, 10.0, 1.0)

@@ -16,12 +16,12 @@ class StateFeedbackController(Controller):
     nominal linearisation ``(A_lin, B0) = physics.linearize(nominal_params)``.
 
     Feed-forward: for a moving reference (``reference_rate`` given) ``u_ff`` is the
-    input that best realises the reference's own motion on the nominal linear model,
-    ``u_ff = B0^+ (X^d' - A_lin X^d)`` (least squares, ``B0^+ = B0^T / |B0|^2``);
-    for the S-curve's rows ``[x_d, x_d', 0, 0, 0, 0]`` that is
-    ``B0^+ [0, x_d'', 0, 0, 0, 0]``, about 45 kg times ``x_d''``. With
-    ``reference_rate=None`` (the paper's step) the reference is a rest point and
-    ``u_ff = 0``. The error on ``x'`` is ``x' - x_d'``, so the speed is tracked too.
+    input under which the cart row of the nominal linear model follows the reference,
+    ``x_d'' = A_lin[1] X^d + B0[1] u_ff``; for the S-curve's rows
+    ``[x_d, x_d', 0, 0, 0, 0]`` that is ``u_ff = m_c x_d''`` (the reference has no
+    sway, so the ropes pull nothing). With ``reference_rate=None`` (the paper's step)
+    the reference is a rest point and ``u_ff = 0``. The error on ``x'`` is
+    ``x' - x_d'``, so the speed is tracked too.
 
     Subclasses implement :meth:`_gain` (the ``(6,)`` design gain); :attr:`poles` are
     the eigenvalues of the designed nominal closed loop. The controller does not
@@ -31,8 +31,9 @@ class StateFeedbackController(Controller):
     def _design(self) -> None:
         A_lin, B0 = physics.linearize(self.nominal_params)
         self.A_lin, self.B0 = A_lin, B0
-        pinv = B0 / float(B0 @ B0)
-        self._ff_rate, self._ff_reference = pinv, -(A_lin.T @ pinv)
+        cart = np.zeros(6)
+        cart[1] = 1.0 / B0[1]
+        self._ff_rate, self._ff_reference = cart, -A_lin[1] / B0[1]
         K, self.poles = self._gain()
         K = np.array(K, dtype=np.float64)
         K.flags.writeable = False

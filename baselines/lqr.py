@@ -51,11 +51,12 @@ class LQI(StateFeedbackController):
 
     Bumpless start (``params.bumpless_start``, default on): :meth:`reset` sets
     ``q(0) = -K_x e_x(0) / k_i``, so the start's position error gives no force kick
-    and the integral carries the move, the classical servo form
-    ``u = -K x - k_i integral(x - x_d)`` in which the set point enters through the
-    integrator only. Started at ``q(0) = 0`` instead, a 1 m step winds the integral
-    up during the approach and overshoots by about 30 %. A reference that starts at
-    the cart (the S-curve) has ``e_x(0) = 0`` and so ``q(0) = 0`` either way.
+    and the integral carries the move: for a step this is the classical servo form
+    ``u = -K_x (x - x(0)) - ... - k_i integral(x - x_d)`` (sway terms as before), in
+    which the set point enters through the integrator only. Started at ``q(0) = 0``
+    instead, a 1 m step winds the integral up during the approach and overshoots by
+    more than 20 % (with it: under 2 %; ``tests/test_classical.py``). A reference that
+    starts at the cart (the S-curve) has ``e_x(0) = 0`` and so ``q(0) = 0`` either way.
 
     Anti-windup (conditional integration): the force is saturated at
     ``params.max_force`` (the actuator limit the controller assumes, 250 N by

@@ -10,6 +10,8 @@ the evaluation code that runs a trained SB3 model runs the baselines unchanged:
 Why the observation suffices for the paper's step reference: ``obs[:6]`` is the
 tracking error ``e = X - X^d``, and ``g(X)``, ``b(X)`` depend only on the angles and
 rates, which ``e`` contains; so the controller runs on ``(state=e, reference=0)``.
+The classical controllers need only ``e`` too (the ZVD shaper's staircase then runs
+from ``e_x(0)`` to 0, the same motion shifted by ``x_d``).
 The observation is float32, so the force differs from a float64 in-loop controller
 by rounding only. The env step must equal the controller period (one substep per
 ``predict``), otherwise the controller's integrals would advance at the wrong rate.

@@ -57,7 +57,7 @@ class ZVD(StateFeedbackController):
         self._now = float(self.impulse_amplitudes[delays == 0].sum())
         self._delays = delays[delays > 0]
         self._amplitudes = self.impulse_amplitudes[delays > 0]
-        self._history_length = int(delays.max())
+        self._history_length = max(int(delays.max()), 1)
         return K, poles
 
     def _allocate_state(self, n: int) -> None:

@@ -272,8 +272,8 @@ def test_reference_rate_is_feed_forward_on_the_nominal_model(name):
     rate = np.array([[0.2, 0.5, 0.0, 0.0, 0.0, 0.0]])  # x_d', x_d''
     moving = c.evaluate(s, moving_ref, rate).force[0]
     A, B = physics.linearize(TABLE2)
-    feed_forward = B @ (rate[0] - A @ moving_ref[0]) / (B @ B)
-    assert feed_forward == pytest.approx(0.5 * 0.02 / (0.02**2 + (0.02 / 3) ** 2), rel=1e-6)
+    feed_forward = (rate[0, 1] - A[1] @ moving_ref[0]) / B[1]  # the cart row, inverted
+    assert feed_forward == pytest.approx(TABLE2.m_c * 0.5, rel=1e-6)
     assert moving - still == pytest.approx(feed_forward + c.K[1] * 0.2, rel=1e-9)
 
 
