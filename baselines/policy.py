@@ -1,4 +1,4 @@
-"""Any paper controller as an SB3-style policy: ``predict(obs) -> (action, state)``.
+"""Any baseline controller as an SB3-style policy: ``predict(obs) -> (action, state)``.
 
 It runs on ``DPCraneEnv`` observations (single ``(8,)`` or batched ``(N, 8)``), so
 the evaluation code that runs a trained SB3 model runs the baselines unchanged:
@@ -10,6 +10,8 @@ the evaluation code that runs a trained SB3 model runs the baselines unchanged:
 Why the observation suffices for the paper's step reference: ``obs[:6]`` is the
 tracking error ``e = X - X^d``, and ``g(X)``, ``b(X)`` depend only on the angles and
 rates, which ``e`` contains; so the controller runs on ``(state=e, reference=0)``.
+The classical controllers need only ``e`` too (the ZVD shaper's staircase then runs
+from ``e_x(0)`` to 0, the same motion shifted by ``x_d``).
 The observation is float32, so the force differs from a float64 in-loop controller
 by rounding only. The env step must equal the controller period (one substep per
 ``predict``), otherwise the controller's integrals would advance at the wrong rate.
@@ -22,14 +24,14 @@ import numpy as np
 from crane_gym.actuator import DEFAULT_MAX_FORCE, Actuator
 from crane_gym.params import TABLE2, CraneParams
 
-from .base import SlidingModeController
+from .base import BatchedController
 from .registry import make_controller
 
 __all__ = ["ControllerPolicy"]
 
 
 class ControllerPolicy:
-    """Wraps a :class:`~baselines.base.SlidingModeController` as a policy.
+    """Wraps a :class:`~baselines.base.BatchedController` as a policy.
 
     Args:
         controller: the controller (its ``dt`` must equal the env's control period).
@@ -45,12 +47,12 @@ class ControllerPolicy:
 
     def __init__(
         self,
-        controller: SlidingModeController,
+        controller: BatchedController,
         actuator: Actuator | None = None,
         nominal_params: CraneParams = TABLE2,
     ):
-        if not isinstance(controller, SlidingModeController):
-            raise ValueError(f"controller must be a SlidingModeController, got {controller!r}")
+        if not isinstance(controller, BatchedController):
+            raise ValueError(f"controller must be a baselines controller, got {controller!r}")
         self.controller = controller
         self.actuator = Actuator("force", DEFAULT_MAX_FORCE) if actuator is None else actuator
         self.nominal_params = nominal_params

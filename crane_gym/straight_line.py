@@ -408,6 +408,12 @@ class _BufferedKernel:
         self._resolved[key] = kernel
         return kernel
 
+    def __getstate__(self) -> dict:
+        # Compiled kernels are not picklable: a copy compiles its own on first use.
+        state = dict(self.__dict__)
+        state.update(_buffers={}, _resolved={}, _sources={})
+        return state
+
     def sources(self) -> dict[str, str]:
         """The generated Python source of every kernel compiled so far, by name: what
         runs, for reading or diffing (``print(env._rk4.sources()[name])``)."""

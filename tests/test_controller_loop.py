@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import crane_gym  # noqa: F401  (registers the envs)
-from baselines import ISMC, MSTC, NSSTC, make_controller
+from baselines import CLASSICAL_CONTROLLERS, ISMC, MSTC, NSSTC, make_controller
 from crane_gym.envs import PAPER_NONZERO_STATE, DPCraneEnv, DPCraneResidualEnv, DPCraneTuningEnv
 from crane_gym.envs.features import (
     INTERNAL_BOUNDS,
@@ -39,7 +39,7 @@ def _baseline_alone(name, steps, seed=0):
     return out
 
 
-@pytest.mark.parametrize("name", ["nsstc", "ismc"])
+@pytest.mark.parametrize("name", ["nsstc", "ismc", *CLASSICAL_CONTROLLERS])
 def test_zero_residual_reproduces_the_baseline_alone(name):
     env = gym.make("DPCraneResidual-v0", baseline=name)
     env.reset(seed=0, options=OPTIONS)

@@ -9,6 +9,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from helpers import TERMINATING, BlowsUpInstanceZero
 
 import crane_gym
+from baselines import CLASSICAL_CONTROLLERS
 from crane_gym import TABLE2, physics, straight_line
 from crane_gym.disturbances import PaperMatchedDisturbance
 from crane_gym.scenarios import SCENARIOS
@@ -472,3 +473,26 @@ def test_generated_integrator_source_is_inspectable():
     sources = env.integrator_sources()
     assert sources and all(src.startswith("def _kernel(") for src in sources.values())
     compile(next(iter(sources.values())), "<kernel>", "exec")  # it is the code that runs
+
+
+# Classical controllers in the native controller-loop envs --------------------------------
+@pytest.mark.parametrize("name", list(CLASSICAL_CONTROLLERS))
+def test_native_vector_residual_env_equals_scalar_envs(name):
+    kwargs = {**TERMINATING, **ENDING["DPCraneResidual-v0"]}
+    scalar, vector = scalar_and_vector("DPCraneResidual-v0", baseline=name, **kwargs)
+    _, (terminations, truncations) = run_pair(
+        scalar, vector, 300, bang_bang
+    )
+    assert terminations + truncations >= 5
+    kernels = vector.unwrapped._rk4._buffers
+    assert ("accelerations", False, "given trig") not in kernels  # trig is None: computed
+
+
+def test_native_vector_tuning_env_equals_scalar_envs_for_the_pd():
+    kwargs = {**TERMINATING, "rail_limits": (-0.04, 2.0)}
+    scalar, vector = scalar_and_vector(
+        "DPCraneTuning-v0", baseline="pd", tunables=("kp", "kd"), **kwargs
+    )
+    run_pair(scalar, vector, 200, uniform)
+
+
