@@ -1,5 +1,15 @@
-"""Stable-Baselines3 agents for crane-gym: training (``agents.train``), benchmarking
-(``agents.benchmark``) and the trained models shipped under ``agents/zoo/``."""
+"""Stable-Baselines3 agents for crane-gym, and how they are judged.
+
+* ``agents.train`` (``crane-train``): training with rl-zoo3-style hyperparameter YAML
+  (``agents/hyperparams``), checkpoints, ``--resume``, TensorBoard logs;
+  ``agents.callbacks`` evaluates on held-out seeds with the paper's metrics.
+* ``agents.benchmark`` (``crane-benchmark``): any policy on any scenario with common
+  random numbers; ``agents.results`` holds what it measures, ``agents.stats`` the
+  statistics, ``agents.report`` the Markdown and figures.
+* ``agents.envs``, ``agents.policies``, ``agents.normalization``: building envs,
+  loading policies and their observation statistics.
+* ``agents/zoo/``: the shipped trained models.
+"""
 
 from pathlib import Path
 
