@@ -27,6 +27,7 @@ from .protocols import Capability
 
 _TIME_ONLY = frozenset({Capability.TIME_ONLY})
 _CELL_CONSTANT = frozenset({Capability.CELL_CONSTANT})
+_CELL_CONSTANT_AIR_SPEED = frozenset({Capability.CELL_CONSTANT, Capability.AIR_SPEED})
 
 __all__ = [
     "DrydenGustWind",
@@ -251,13 +252,26 @@ class DrydenGustWind(_GridProcess):
     The longitudinal gust ``u_g`` is first-order filtered white noise (the
     Dryden longitudinal spectrum ``S(w) ~ 1 / (1 + (L w / V)^2)``), updated exactly
     on its own grid: ``u_g <- phi u_g + sigma sqrt(1 - phi^2) n`` with
-    ``phi = exp(-period V / L)`` and ``sigma = intensity * V``. The payload feels the
-    drag ``F = 0.5 rho C_d A w |w|`` of the wind speed ``w = V + u_g`` (the payload's
-    own speed is neglected, so the force is an unmatched input, not damping).
+    ``phi = exp(-period V / L)`` and ``sigma = intensity * V``. The wind speed
+    ``w = V + u_g`` is held over each substep.
+
+    The payload feels quadratic drag, ``k = 0.5 rho C_d A`` (:attr:`drag_gain`):
+
+    * ``relative=True`` (default): ``F = k (w - v_p) |w - v_p|`` on the air speed
+      relative to the payload, ``v_p = x' + L1 cos th_h th_h' + L2 cos th_p th_p'``
+      its horizontal velocity, evaluated by the envs at every RK4 stage
+      (:attr:`~crane_gym.protocols.Capability.AIR_SPEED`). Drag then also damps
+      the swing, as real drag does; in still air it only ever removes energy.
+    * ``relative=False``: ``F = k w |w|``, the payload's own speed neglected, held
+      over the substep: an unmatched input that never damps. An ablation of the
+      damping (the force the earlier releases applied).
+
+    :meth:`sample` is ``k w |w|`` in both cases (the force on a payload at rest).
 
     Defaults: mean speed 5 m/s, turbulence intensity 0.2, length scale 20 m,
-    ``rho = 1.225 kg/m^3``, ``C_d = 1.2``, exposed area 0.5 m^2: a mean force of
-    ``0.5 rho C_d A (V^2 + sigma^2)`` = 9.555 N (the wind practically never reverses).
+    ``rho = 1.225 kg/m^3``, ``C_d = 1.2``, exposed area 0.5 m^2: a mean force on a
+    payload at rest of ``0.5 rho C_d A (V^2 + sigma^2)`` = 9.555 N (the wind
+    practically never reverses).
     """
 
     def __init__(
@@ -269,6 +283,7 @@ class DrydenGustWind(_GridProcess):
         drag_coefficient: float = 1.2,
         area: float = 0.5,
         period: float = 0.01,
+        relative: bool = True,
     ):
         owner = "DrydenGustWind"
         try:
@@ -286,7 +301,11 @@ class DrydenGustWind(_GridProcess):
             ("period", period),
         ):
             validate_positive(owner, name, value)
+        if not isinstance(relative, (bool, np.bool_)):
+            raise ValueError(f"{owner}.relative must be a bool, got {relative!r}")
         super().__init__(period, 1)
+        self.relative = bool(relative)
+        self.capabilities = _CELL_CONSTANT_AIR_SPEED if self.relative else _CELL_CONSTANT
         self.mean_speed = float(mean_speed)
         self.intensity = float(intensity)
         self.length_scale = float(length_scale)
@@ -310,14 +329,15 @@ class DrydenGustWind(_GridProcess):
         return self.mean_speed + self._values(t)[:, 0]
 
     def sample(self, t) -> np.ndarray:
-        """Horizontal payload force [N] per instance, held over the substep."""
+        """Drag [N] of the wind speed on a payload at rest, per instance: the force the
+        envs hold over the substep when ``relative=False``."""
         w = self.speed(t)
         return self.drag_gain * w * np.abs(w)
 
     def __repr__(self) -> str:
         return (
             f"DrydenGustWind(mean_speed={self.mean_speed}, intensity={self.intensity}, "
-            f"length_scale={self.length_scale})"
+            f"length_scale={self.length_scale}, relative={self.relative})"
         )
 
 

@@ -21,6 +21,13 @@ away, the Euler-Lagrange equations are ``M(q) q'' + c(q, q') + G(q) = Q`` with
 
 The paper's ``C_c(1,2)`` and ``G_c(2)`` print ``M_chp`` where this gives ``M_hp``.
 Unmatched disturbances are added to the three accelerations (paper eq. 3).
+
+Wind is a horizontal force ``F_w`` on the payload, entering as the generalised forces
+``F_w (1, L1 cos th, L2 cos tp)``. It is given in one of two forms: a held force
+(``payload_force``), or a held air speed ``w`` with a drag gain ``k = 0.5 rho C_d A``
+(``air_speed``, ``drag_gain``), for which ``F_w = k (w - v_p) |w - v_p|`` is the drag
+on the payload's relative air speed, ``v_p`` its horizontal velocity at the state
+being evaluated (so at every RK4 stage): drag that damps the swing.
 """
 
 from __future__ import annotations
@@ -41,6 +48,8 @@ __all__ = [
     "mass_matrix_entries",
     "trig",
     "mechanical_power",
+    "payload_velocity",
+    "relative_drag",
     "rk4_step",
     "stack_components",
     "state_components",
@@ -196,15 +205,48 @@ def control_affine(xp, c: Coefficients, th, wh, tp, wp, tr: Trig | None = None):
     return g1, g2, g3, b1, b2, b3
 
 
-def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None, tr=None):
+def payload_velocity(xp, c: Coefficients, state, tr: Trig | None = None):
+    """Horizontal velocity of the payload, ``x' + L1 cos th th' + L2 cos tp tp'``."""
+    x, v, th, wh, tp, wp = state
+    ch, cp = (xp.cos(th), xp.cos(tp)) if tr is None else (tr.ch, tr.cp)
+    return v + c.L1 * ch * wh + c.L2 * cp * wp
+
+
+def relative_drag(xp, c: Coefficients, state, air_speed, drag_gain, tr: Trig | None = None):
+    """Drag on the payload [N] in a horizontal wind of speed ``air_speed``:
+    ``k (w - v_p) |w - v_p|`` with ``k = drag_gain`` and ``v_p`` the payload's
+    horizontal velocity (:func:`payload_velocity`). Its power ``F v_p`` is never
+    positive in still air."""
+    relative = air_speed - payload_velocity(xp, c, state, tr)
+    return drag_gain * relative * abs(relative)  # builtin abs: floats, arrays, traced values
+
+
+def _only_air_speed(payload_force) -> None:
+    if payload_force is not None:
+        raise ValueError("give the wind as payload_force or as air_speed, not both")
+
+
+def derivatives(
+    xp,
+    c: Coefficients,
+    state,
+    u,
+    d_matched,
+    d_unmatched,
+    payload_force=None,
+    tr=None,
+    air_speed=None,
+    drag_gain=None,
+):
     """Time derivative of the six state components.
 
     ``u`` is the held input (force or voltage, see :class:`Coefficients`),
     ``d_matched`` the matched disturbance force [N], ``d_unmatched`` the three
-    unmatched accelerations ``(D1, D2, D3)`` and ``payload_force`` a horizontal
-    force on the payload [N] (wind), which enters as the generalised forces
-    ``F_w * (1, L1 cos th, L2 cos tp)``. ``tr`` is ``trig(xp, th, tp)`` of this state,
-    if the caller has it.
+    unmatched accelerations ``(D1, D2, D3)``. The wind is either ``payload_force``,
+    a horizontal force on the payload [N], or ``air_speed`` [m/s] with ``drag_gain``
+    [kg/m], whose :func:`relative_drag` at this state is that force (see the module
+    docs); at most one of the two forms is given. ``tr`` is ``trig(xp, th, tp)`` of
+    this state, if the caller has it.
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
@@ -212,6 +254,9 @@ def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_f
     m = mass_matrix_entries(xp, c, th, tp, tr)
     r1, q2, q3 = _minus_bias(c, tr, wh, wp)
     q1 = force + r1
+    if air_speed is not None:
+        _only_air_speed(payload_force)
+        payload_force = relative_drag(xp, c, state, air_speed, drag_gain, tr)
     if payload_force is not None:  # None skips the wind terms on the hot path
         q1 = q1 + payload_force
         q2 = q2 + payload_force * c.L1 * tr.ch
@@ -221,25 +266,40 @@ def derivatives(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_f
     return (v, a1 + D1, wh, a2 + D2, wp, a3 + D3)
 
 
-def rk4_step(xp, c: Coefficients, state, u, dt, t, matched, d_unmatched, payload_force=None):
-    """One classical RK4 step of length ``dt`` with ``u``, ``d_unmatched`` and
-    ``payload_force`` held.
+def rk4_step(
+    xp,
+    c: Coefficients,
+    state,
+    u,
+    dt,
+    t,
+    matched,
+    d_unmatched,
+    payload_force=None,
+    air_speed=None,
+    drag_gain=None,
+):
+    """One classical RK4 step of length ``dt`` with ``u``, ``d_unmatched`` and the
+    wind (``payload_force``, or ``air_speed`` with ``drag_gain``, see
+    :func:`derivatives`) held.
 
     ``matched`` is a callable of time, evaluated at the RK4 stage times since it is
-    a smooth function of ``t`` (``None`` means no matched disturbance).
+    a smooth function of ``t`` (``None`` means no matched disturbance). A held air
+    speed gives the drag of each stage's own state.
     """
+    wind = (payload_force,) if air_speed is None else (payload_force, None, air_speed, drag_gain)
     half = 0.5 * dt
     if matched is None:
         d0 = dh = d1 = 0.0
     else:
         d0, dh, d1 = matched(t), matched(t + half), matched(t + dt)
-    k1 = derivatives(xp, c, state, u, d0, d_unmatched, payload_force)
+    k1 = derivatives(xp, c, state, u, d0, d_unmatched, *wind)
     s2 = tuple(s + half * k for s, k in zip(state, k1))
-    k2 = derivatives(xp, c, s2, u, dh, d_unmatched, payload_force)
+    k2 = derivatives(xp, c, s2, u, dh, d_unmatched, *wind)
     s3 = tuple(s + half * k for s, k in zip(state, k2))
-    k3 = derivatives(xp, c, s3, u, dh, d_unmatched, payload_force)
+    k3 = derivatives(xp, c, s3, u, dh, d_unmatched, *wind)
     s4 = tuple(s + dt * k for s, k in zip(state, k3))
-    k4 = derivatives(xp, c, s4, u, d1, d_unmatched, payload_force)
+    k4 = derivatives(xp, c, s4, u, d1, d_unmatched, *wind)
     sixth = dt / 6.0
     return tuple(
         s + sixth * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
@@ -258,12 +318,23 @@ def energy(xp, c: Coefficients, state):
     return kinetic + potential
 
 
-def mechanical_power(xp, c: Coefficients, state, u, d_matched, d_unmatched, payload_force=None):
+def mechanical_power(
+    xp,
+    c: Coefficients,
+    state,
+    u,
+    d_matched,
+    d_unmatched,
+    payload_force=None,
+    air_speed=None,
+    drag_gain=None,
+):
     """Power of all non-conservative inputs: ``dE/dt`` along the true motion.
 
     The cart force (actuator minus friction plus matched disturbance) does work at
-    ``v``; unmatched accelerations ``D`` act as generalised forces ``M D``; a
-    horizontal payload force does work at the payload's horizontal speed.
+    ``v``; unmatched accelerations ``D`` act as generalised forces ``M D``; the wind
+    force on the payload (held, or the drag of a held air speed, as
+    :func:`derivatives`) does work at the payload's horizontal speed.
     """
     x, v, th, wh, tp, wp = state
     force = c.input_gain * u - c.input_damping * v - friction_force(xp, c, v) + d_matched
@@ -273,8 +344,11 @@ def mechanical_power(xp, c: Coefficients, state, u, d_matched, d_unmatched, payl
     gen2 = b * D1 + d * D2 + e * D3
     gen3 = cc * D1 + e * D2 + f * D3
     power = force * v + gen1 * v + gen2 * wh + gen3 * wp
+    if air_speed is not None:
+        _only_air_speed(payload_force)
+        payload_force = relative_drag(xp, c, state, air_speed, drag_gain)
     if payload_force is not None:
-        power = power + payload_force * (v + c.L1 * xp.cos(th) * wh + c.L2 * xp.cos(tp) * wp)
+        power = power + payload_force * payload_velocity(xp, c, state)
     return power
 
 

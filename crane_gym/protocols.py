@@ -46,6 +46,11 @@ class Capability(enum.Enum):
     #: seconds) and ``cells_of(t)`` gives the cell of each time. The envs then sample
     #: once per cell instead of once per substep.
     CELL_CONSTANT = "cell-constant"
+    #: A wind that provides ``speed(t)`` (the ``(N,)`` held air speed [m/s]) and
+    #: ``drag_gain`` (``k = 0.5 rho C_d A`` [kg/m]): the envs then evaluate the drag
+    #: ``k (w - v_p) |w - v_p|`` on the payload's relative air speed at every RK4
+    #: stage, instead of holding the force ``sample(t)``.
+    AIR_SPEED = "air-speed"
 
 
 def has_capability(part: Any, capability: Capability) -> bool:
@@ -99,7 +104,14 @@ class UnmatchedDisturbance(Protocol):
 @runtime_checkable
 class Wind(Protocol):
     """A horizontal payload force [N] per instance, held over a substep: ``sample(t)``
-    returns ``(N,)``. ``reset`` as :class:`UnmatchedDisturbance`."""
+    returns ``(N,)``. ``reset`` as :class:`UnmatchedDisturbance`.
+
+    With :attr:`Capability.AIR_SPEED` the envs read ``speed(t)`` and ``drag_gain``
+    instead and apply the drag of the payload's air speed relative to its own
+    motion, re-evaluated at every RK4 stage (so the wind also damps the swing);
+    ``sample(t)`` is then the force on a payload at rest. A wind without the
+    capability is the force ``sample(t)``, held over the substep.
+    """
 
     def reset(self, rngs: Sequence[np.random.Generator], indices=None) -> None: ...
 

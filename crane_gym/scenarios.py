@@ -59,9 +59,15 @@ default, ``"default"``, is the paper's perturbed crane with a step reference.
   computes all three, per instance). The observation's error rows,
   the reward and the in-loop controllers (with ``[x_d', x_d'']`` as feed-forward)
   use ``X^d(t)``; ``info["reference"]`` is ``X^d`` now.
-* **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` force on
-  the payload, sampled at each substep start and held over it (like the
-  unmatched disturbance); ``info["disturbance"]["wind"]`` is the last one [N].
+* **Wind** (``wind``): a :class:`~crane_gym.disturbances.DrydenGustWind` on the
+  payload. Its air speed ``w`` is sampled at each substep start and held over it
+  (like the unmatched disturbance); the payload feels the drag
+  ``k (w - v_p) |w - v_p|`` of the air speed relative to its own horizontal
+  velocity ``v_p``, evaluated at every RK4 stage, so the wind also damps the
+  swing. ``"relative": False`` in the dict gives the ablation ``k w |w|`` held
+  over the substep (no damping). ``info["disturbance"]["wind"]`` is the drag [N]
+  at the end of the step, with the last held air speed (the last held force for
+  the ablation, or for a ``wind=`` object without the ``AIR_SPEED`` capability).
 * **Sensors** (``sensor_delay`` substeps, then ``sensor_noise``): the sensor
   reads the state after every substep; it starts at the true initial state (the
   reset observation and the controllers' ``e(0)`` are exact). The agent's
@@ -144,7 +150,8 @@ class Scenario:
     ``"waypoints"`` (such moves through ``waypoints`` [m] to the target, each leg
     followed by ``dwell`` seconds at rest).
     ``parameter_ranges``: per-episode plant draws (mismatch) or ``None``.
-    ``wind``: :class:`~crane_gym.disturbances.DrydenGustWind` kwargs or ``None``.
+    ``wind``: :class:`~crane_gym.disturbances.DrydenGustWind` kwargs or ``None``
+    (``{"relative": False}`` is the absolute-speed ablation of the drag).
     ``sensor_noise``: per-channel std (6) or ``None``; ``sensor_delay``: substeps.
     ``rate_limit``: actuator slew limit [N/s or V/s] or ``None``.
     """

@@ -4,7 +4,7 @@ Both simulators' cost is Python overhead, not arithmetic: ``physics.rk4_step`` o
 floats spends much of its time in function calls, tuple building and attribute
 look-ups, and on ``(N,)`` arrays in NumPy's per-call overhead and temporaries. This
 module *traces* the physics once (running it on symbolic values that record every
-``+ - * /`` and ``sin``/``cos``/``tanh``) and compiles the recorded operations:
+``+ - * /``, ``sin``/``cos``/``tanh`` and ``abs``) and compiles the recorded operations:
 
 * :func:`rk4_step`: one flat float function per plant, the scalar env's substep;
 * :class:`BatchedRK4`: the accelerations of ``physics.derivatives`` as NumPy ufunc
@@ -19,6 +19,10 @@ The remaining operations and their order are those of ``physics.py``, so for fin
 inputs the results equal the reference's, up to the sign of an exact zero
 (``tests/test_vector.py`` compares them with ``==``), and ``physics.py`` stays the
 one place the model is written.
+
+Each kernel is traced for one wind mode (:data:`WIND_MODES`): no wind, a held payload
+force ``pf``, or a held air speed ``ws`` with drag gain ``kd`` whose drag on the
+payload's relative speed is evaluated at every stage (``physics.relative_drag``).
 
 The generated code can be read: :func:`traced_source` and :func:`acceleration_source`
 return it for a plant, and every batched kernel's :meth:`~_BufferedKernel.sources`
@@ -43,15 +47,20 @@ import numpy as np
 from . import physics
 
 __all__ = [
+    "WIND_MODES",
     "BatchedFunction",
     "BatchedRK4",
     "acceleration_source",
     "rk4_step",
     "traced_source",
+    "wind_mode",
 ]
 
 _STATE = ("x", "v", "th", "wh", "tp", "wp")
 _INPUTS = ("u", "dt", "D1", "D2", "D3", "d0", "dh", "d1")
+#: The kernels' wind modes, and the arguments each adds: none, a held payload force
+#: ``pf`` [N], or a held air speed ``ws`` [m/s] with the drag gain ``kd`` [kg/m].
+WIND_MODES = {"none": (), "force": ("pf",), "air speed": ("ws", "kd")}
 _cache: dict = {}
 _CACHE_SIZE = 256
 _last_stepper: dict = {}
@@ -137,6 +146,9 @@ class _Sym:
     def __neg__(self):
         return self.tape.emit(f"-{self.name}")
 
+    def __abs__(self):  # physics calls the builtin abs, which serves floats and arrays too
+        return self.tape.emit(f"abs({self.name})")
+
     def __bool__(self):
         raise TypeError("physics branches on a traced value; it cannot be traced")
 
@@ -193,12 +205,45 @@ def _trace(build, arg_names, name: str, constants=None) -> str:
     return f"def {name}({', '.join(args)}):\n{body}    return ({', '.join(o.name for o in out)},)\n"
 
 
-def traced_source(wind: bool, name: str = "rk4", constants=None) -> str:
-    """Source of ``name(x, v, th, wh, tp, wp, u, dt, D1, D2, D3, d0, dh, d1, [pf,] *coefs)``.
+def wind_mode(payload_force=None, air_speed=None) -> str:
+    """The :data:`WIND_MODES` key of a call's wind arguments."""
+    if air_speed is not None:
+        physics._only_air_speed(payload_force)
+        return "air speed"
+    return "none" if payload_force is None else "force"
+
+
+def _held_wind(payload_force, air_speed, drag_gain) -> tuple[str, tuple]:
+    """The wind mode of a call and the arguments its kernel takes for it."""
+    mode = wind_mode(payload_force, air_speed)
+    held = {"none": (), "force": (payload_force,), "air speed": (air_speed, drag_gain)}
+    return mode, held[mode]
+
+
+def _wind_names(wind: str) -> tuple[str, ...]:
+    try:
+        return WIND_MODES[wind]
+    except KeyError:
+        raise ValueError(f"wind must be one of {sorted(WIND_MODES)}, got {wind!r}") from None
+
+
+def _wind_keywords(wind: str, sym) -> dict:
+    """The wind keyword arguments of ``physics.derivatives``/``rk4_step`` for ``wind``."""
+    if wind == "force":
+        return {"payload_force": sym["pf"]}
+    if wind == "air speed":
+        return {"air_speed": sym["ws"], "drag_gain": sym["kd"]}
+    return {}
+
+
+def traced_source(wind: str = "none", name: str = "rk4", constants=None) -> str:
+    """Source of ``name(x, v, th, wh, tp, wp, u, dt, D1, D2, D3, d0, dh, d1, [*wind,] *coefs)``.
 
     ``d0, dh, d1`` are the matched force at ``t``, ``t + dt/2`` and ``t + dt``;
-    ``pf`` is the held payload force (only when ``wind``); ``coefs`` as :func:`_trace`.
+    ``wind`` is a :data:`WIND_MODES` key, which names the held wind arguments;
+    ``coefs`` as :func:`_trace`.
     """
+    wind_names = _wind_names(wind)
 
     def build(xp, coefs, sym):
         matched_values = iter((sym["d0"], sym["dh"], sym["d1"]))
@@ -211,31 +256,33 @@ def traced_source(wind: bool, name: str = "rk4", constants=None) -> str:
             0.0,
             lambda t: next(matched_values),
             (sym["D1"], sym["D2"], sym["D3"]),
-            *((sym["pf"],) if wind else ()),
+            **_wind_keywords(wind, sym),
         )
 
-    return _trace(build, (*_STATE, *_INPUTS, *(("pf",) if wind else ())), name, constants)
+    return _trace(build, (*_STATE, *_INPUTS, *wind_names), name, constants)
 
 
 def acceleration_source(
-    wind: bool, name: str = "accelerations", constants=None, given_trig: bool = False
+    wind: str = "none", name: str = "accelerations", constants=None, given_trig: bool = False
 ) -> str:
-    """Source of ``name(x, v, th, wh, tp, wp, u, D1, D2, D3, d, [pf,] [*trig,] *coefs)``
+    """Source of ``name(x, v, th, wh, tp, wp, u, D1, D2, D3, d, [*wind,] [*trig,] *coefs)``
     returning the three accelerations of ``physics.derivatives`` (the other three
     derivatives are the velocities themselves); ``d`` is the matched force at the
-    stage time; with ``given_trig`` the six fields of ``physics.Trig`` of the state
-    are arguments instead of being computed."""
+    stage time, ``wind`` as :func:`traced_source`; with ``given_trig`` the six fields
+    of ``physics.Trig`` of the state are arguments instead of being computed."""
+    wind_names = _wind_names(wind)
     trig_names = physics.Trig._fields if given_trig else ()
 
     def build(xp, coefs, sym):
         state = tuple(sym[n] for n in _STATE)
         unmatched = (sym["D1"], sym["D2"], sym["D3"])
-        extra = (sym["pf"],) if wind else (None,)
         tr = physics.Trig(*(sym[n] for n in trig_names)) if given_trig else None
-        k = physics.derivatives(xp, coefs, state, sym["u"], sym["d"], unmatched, *extra, tr)
+        k = physics.derivatives(
+            xp, coefs, state, sym["u"], sym["d"], unmatched, tr=tr, **_wind_keywords(wind, sym)
+        )
         return k[1], k[3], k[5]
 
-    args = (*_STATE, "u", "D1", "D2", "D3", "d", *(("pf",) if wind else ()), *trig_names)
+    args = (*_STATE, "u", "D1", "D2", "D3", "d", *wind_names, *trig_names)
     return _trace(build, args, name, constants)
 
 
@@ -250,15 +297,15 @@ def _live_lines(lines: list[str], outputs: list[str]) -> list[str]:
     return kept[::-1]
 
 
-def _python_stepper(c: physics.Coefficients, wind: bool) -> Callable:
+def _python_stepper(c: physics.Coefficients, wind: str) -> Callable:
     """The generated function with ``c`` baked in as constants."""
     src = traced_source(wind, "_rk4", constants=c)
-    namespace = {"sin": math.sin, "cos": math.cos, "tanh": math.tanh}
+    namespace = {"sin": math.sin, "cos": math.cos, "tanh": math.tanh, "abs": abs}
     exec(compile(src, f"<crane_gym.straight_line rk4 wind={wind}>", "exec"), namespace)
     return namespace["_rk4"]
 
 
-def _stepper(c: physics.Coefficients, wind: bool):
+def _stepper(c: physics.Coefficients, wind: str):
     last = _last_stepper.get(wind)
     if last is not None and last[0] is c:
         return last[1]  # the same env calls again: skip hashing the coefficients
@@ -276,21 +323,30 @@ def _stepper(c: physics.Coefficients, wind: bool):
     return fn
 
 
-def rk4_step(c, state, u, dt, t, matched, d_unmatched, payload_force=None):
+def rk4_step(
+    c, state, u, dt, t, matched, d_unmatched, payload_force=None, air_speed=None, drag_gain=None
+):
     """``physics.rk4_step(math, ...)`` for float components, run as straight-line code."""
-    fn = _stepper(c, payload_force is not None)
+    if payload_force is None and air_speed is None:  # the hot path: no wind
+        wind, extra = "none", ()
+    else:
+        wind, extra = _held_wind(payload_force, air_speed, drag_gain)
+    fn = _stepper(c, wind)
     if fn is False:
-        return physics.rk4_step(math, c, state, u, dt, t, matched, d_unmatched, payload_force)
+        return physics.rk4_step(
+            math, c, state, u, dt, t, matched, d_unmatched, payload_force, air_speed, drag_gain
+        )
     if matched is None:
         d0 = dh = d1 = 0.0
     else:
         d0, dh, d1 = matched(t), matched(t + 0.5 * dt), matched(t + dt)
-    extra = () if payload_force is None else (payload_force,)
     return fn(*state, u, dt, *d_unmatched, d0, dh, d1, *extra)
 
 
 # The batched path: the same lines as NumPy ufunc calls into reused buffers ----------
 _UFUNCS = {"+": "add", "-": "subtract", "*": "multiply", "/": "divide"}
+#: The traced functions whose NumPy ufunc has another name.
+_UFUNC_OF_FUNCTION = {"abs": "absolute"}
 
 
 def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
@@ -321,7 +377,7 @@ def _buffered_source(src: str, into_outputs: bool = False) -> tuple[str, int]:
             call = f"negative({expr[1:]}"
         else:
             func, arg = re.fullmatch(r"(\w+)\((\S+)\)", expr).groups()
-            call = f"{func}({arg}"
+            call = f"{_UFUNC_OF_FUNCTION.get(func, func)}({arg}"
         for name in re.findall(r"\bt\d+\b", expr):  # freed first: out may alias an input
             if last_use[name] == i and name in slot:
                 free.append(slot.pop(name))
@@ -369,7 +425,7 @@ def _batched_function(key, make_source: Callable, into_outputs: bool):
             src, literals = _named_literals(src)
             namespace = {name: np.array(value) for name, value in literals.items()}
             namespace.update({name: getattr(np, name) for name in (*_UFUNCS.values(), "negative")})
-            namespace.update(sin=np.sin, cos=np.cos, tanh=np.tanh)
+            namespace.update(sin=np.sin, cos=np.cos, tanh=np.tanh, absolute=np.absolute)
             exec(compile(src, f"<crane_gym.straight_line batched {key[1]}>", "exec"), namespace)
             hit = (namespace["_kernel"], n_slots, src)
         except TypeError:
@@ -461,16 +517,32 @@ class BatchedRK4(_BufferedKernel):
     than the reference, which is then used. One per vector env; not re-entrant.
     """
 
-    def __call__(self, state, u, dt, t, matched, d_unmatched, payload_force=None):
-        """The six new ``(N,)`` components from a tuple of six."""
-        new = self.step_array(np.stack(state), u, dt, t, matched, d_unmatched, payload_force)
-        return tuple(new)
+    def __call__(self, state, u, dt, t, matched, d_unmatched, payload_force=None, **air):
+        """The six new ``(N,)`` components from a tuple of six; ``air`` as :meth:`step_array`."""
+        args = (u, dt, t, matched, d_unmatched, payload_force)
+        return tuple(self.step_array(np.stack(state), *args, **air))
 
-    def step_array(self, state, u, dt, t, matched, d_unmatched, payload_force=None, trig=None):
-        """The new ``(6, N)`` state from a ``(6, N)`` one (a fresh array). ``trig`` is
-        ``physics.trig`` of ``state`` if the caller has it (a controller evaluated at
-        the same state): the first stage then reuses it."""
-        wind = payload_force is not None
+    def step_array(
+        self,
+        state,
+        u,
+        dt,
+        t,
+        matched,
+        d_unmatched,
+        payload_force=None,
+        trig=None,
+        air_speed=None,
+        drag_gain=None,
+    ):
+        """The new ``(6, N)`` state from a ``(6, N)`` one (a fresh array). The wind is
+        ``payload_force`` or ``air_speed`` with ``drag_gain`` (``physics.rk4_step``'s).
+        ``trig`` is ``physics.trig`` of ``state`` if the caller has it (a controller
+        evaluated at the same state): the first stage then reuses it."""
+        if payload_force is None and air_speed is None:  # the hot path: no wind
+            wind, held = "none", ()
+        else:
+            wind, held = _held_wind(payload_force, air_speed, drag_gain)
         kernel = self._kernel(
             ("accelerations", wind),
             lambda: acceleration_source(wind, "_kernel", constants=self._constants),
@@ -491,12 +563,12 @@ class BatchedRK4(_BufferedKernel):
             stages = (matched(t), matched(t + 0.5 * dt), matched(t + dt))
         if kernel is None:
             args = (tuple(state), u, dt, t, _stage_function(stages), d_unmatched, payload_force)
-            return np.stack(physics.rk4_step(np, self.coefs, *args))
+            return np.stack(physics.rk4_step(np, self.coefs, *args, air_speed, drag_gain))
         fn, buffers = kernel
         k = self._stage_arrays()
         half = 0.5 * dt
         inputs = (u, *d_unmatched)
-        extra = (() if payload_force is None else (payload_force,)) + self._extra
+        extra = held + self._extra
         stage, scratch = state, k[4]
         plan = ((None, stages[0]), (half, stages[1]), (half, stages[1]), (dt, stages[2]))
         for j, (step, d) in enumerate(plan):
@@ -506,7 +578,7 @@ class BatchedRK4(_BufferedKernel):
             k[j][0::2] = stage[1::2]  # x' = v, th' = wh, tp' = wp
             rows = (k[j][1], k[j][3], k[j][5])
             if j == 0 and first is not None:
-                given = (*extra[: len(extra) - len(self._extra)], *trig, *self._extra)
+                given = (*held, *trig, *self._extra)
                 first[0](*stage, *inputs, d, *given, first[1], rows)
             else:
                 fn(*stage, *inputs, d, *extra, buffers, rows)

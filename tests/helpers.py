@@ -36,15 +36,25 @@ def point_positions(p: CraneParams, q):
 
 
 def simulate_with_work(
-    c, state, dt, steps, input_of_time, wind_of_time=None, unmatched_of_time=None, matched=None
+    c,
+    state,
+    dt,
+    steps,
+    input_of_time,
+    wind_of_time=None,
+    unmatched_of_time=None,
+    matched=None,
+    drag_gain=None,
 ):
     """RK4 run with the work of every non-conservative input integrated alongside,
     using the RK4 stage weights on ``physics.mechanical_power`` (as
     ``tests/test_physics.py``): ``E - E0 - W`` is then an O(dt^4) quantity.
 
-    Inputs are callables of the substep start time, held over the substep. Returns
-    ``(residual, scale, energies)``: the largest ``|E - E0 - W|``, ``E0 + int |P| dt``
-    and the energy after each step.
+    Inputs are callables of the substep start time, held over the substep.
+    ``wind_of_time`` gives the payload force [N], or with ``drag_gain`` the air
+    speed [m/s] whose drag on the payload's relative speed is evaluated at every
+    stage. Returns ``(residual, scale, energies)``: the largest ``|E - E0 - W|``,
+    ``E0 + int |P| dt`` and the energy after each step.
     """
     E0 = physics.energy(math, c, state)
     work = total = residual = 0.0
@@ -52,26 +62,35 @@ def simulate_with_work(
     for k in range(steps):
         t, half = k * dt, 0.5 * dt
         u = input_of_time(t)
-        wind = None if wind_of_time is None else wind_of_time(t)
+        wind = held_wind(None if wind_of_time is None else wind_of_time(t), drag_gain)
         D = NO_UNMATCHED if unmatched_of_time is None else unmatched_of_time(t)
         d0, dh, d1 = (0.0, 0.0, 0.0) if matched is None else (matched(t + s) for s in (0, half, dt))
-        k1 = physics.derivatives(math, c, state, u, d0, D, wind)
+        k1 = physics.derivatives(math, c, state, u, d0, D, **wind)
         s2 = tuple(s + half * q for s, q in zip(state, k1))
-        k2 = physics.derivatives(math, c, s2, u, dh, D, wind)
+        k2 = physics.derivatives(math, c, s2, u, dh, D, **wind)
         s3 = tuple(s + half * q for s, q in zip(state, k2))
-        k3 = physics.derivatives(math, c, s3, u, dh, D, wind)
+        k3 = physics.derivatives(math, c, s3, u, dh, D, **wind)
         s4 = tuple(s + dt * q for s, q in zip(state, k3))
         powers = [
-            physics.mechanical_power(math, c, s, u, d, D, wind)
+            physics.mechanical_power(math, c, s, u, d, D, **wind)
             for s, d in ((state, d0), (s2, dh), (s3, dh), (s4, d1))
         ]
         step_work = dt / 6.0 * (powers[0] + 2 * powers[1] + 2 * powers[2] + powers[3])
         work += step_work
         total += abs(step_work)
-        state = physics.rk4_step(math, c, state, u, dt, t, matched, D, wind)
+        state = physics.rk4_step(math, c, state, u, dt, t, matched, D, **wind)
         energies[k] = physics.energy(math, c, state)
         residual = max(residual, abs(energies[k] - E0 - work))
     return residual, E0 + total, energies
+
+
+def held_wind(value, drag_gain=None) -> dict:
+    """The physics' wind keywords: none, a payload force, or an air speed with its gain."""
+    if value is None:
+        return {}
+    if drag_gain is None:
+        return {"payload_force": value}
+    return {"air_speed": value, "drag_gain": drag_gain}
 
 
 class BlowsUpInstanceZero(PaperMatchedDisturbance):

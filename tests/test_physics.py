@@ -393,7 +393,8 @@ def test_rk4_is_fourth_order():
 
 
 # Float path vs batched path ---------------------------------------------------------
-def test_float_and_batched_paths_agree():
+@pytest.mark.parametrize("relative_drag", [False, True])
+def test_float_and_batched_paths_agree(relative_drag):
     rng = np.random.default_rng(8)
     n, steps, dt = 6, 500, 1e-3
     plants = [random_params(rng) for _ in range(n)]
@@ -409,14 +410,19 @@ def test_float_and_batched_paths_agree():
     grid.reset([np.random.default_rng(100 + i) for i in range(n)])
     batched = physics.state_components(np.array(states))
     scalars = list(states)
+    air_speeds = rng.uniform(-6, 6, size=(steps, n)) if relative_drag else None
     for k in range(steps):
         t = k * dt
         D = grid.sample(np.full(n, t))
-        batched = physics.rk4_step(np, batch, batched, inputs[k], dt, t, force_of_time, tuple(D.T))
+        air = {} if air_speeds is None else {"air_speed": air_speeds[k], "drag_gain": 0.4}
+        batched = physics.rk4_step(
+            np, batch, batched, inputs[k], dt, t, force_of_time, tuple(D.T), **air
+        )
         for i in range(n):
             Di = tuple(float(z) for z in D[i])
+            air_i = {} if air_speeds is None else {**air, "air_speed": float(air_speeds[k, i])}
             scalars[i] = physics.rk4_step(
-                math, coefs[i], scalars[i], float(inputs[k, i]), dt, t, force_of_time, Di
+                math, coefs[i], scalars[i], float(inputs[k, i]), dt, t, force_of_time, Di, **air_i
             )
     batched = physics.stack_components(batched)
     scalars = np.array(scalars)

@@ -19,7 +19,7 @@ from helpers import BlowsUpInstanceZero
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import crane_gym
-from crane_gym import TABLE2
+from crane_gym import TABLE2, physics
 from crane_gym.actuator import Actuator
 from crane_gym.disturbances import DrydenGustWind
 from crane_gym.envs.dp_crane import DPCraneEnv
@@ -103,12 +103,30 @@ def test_default_scenario_draws_the_historic_initial_state():
         np.testing.assert_array_equal(ia["state"], ib["state"])
 
 
+def held_air_speeds(env) -> list:
+    """The air speeds ``env`` holds over its substeps, recorded as it asks its wind."""
+    speeds, speed = [], env.wind.speed
+
+    def recording(t):
+        w = speed(t)
+        speeds.append(float(w[0]))
+        return w
+
+    env.wind.speed = recording
+    return speeds
+
+
 def test_same_seed_shares_every_draw_across_scenarios_and_policies():
     """Common random numbers: components draw from their own child streams, so the
-    initial state, unmatched disturbance, plant and wind of a seed do not depend on
-    which other components a scenario has, nor on the actions."""
-    runs = {name: run(DPCraneEnv(scenario=name), ACTIONS, seed=7) for name in NAMES}
-    other_policy = run(DPCraneEnv(scenario="stress"), -ACTIONS, seed=7)
+    initial state, unmatched disturbance, plant and gusts of a seed do not depend on
+    which other components a scenario has, nor on the actions (the drag does: it
+    follows the payload's speed)."""
+    envs = {name: DPCraneEnv(scenario=name) for name in NAMES}
+    other_env = DPCraneEnv(scenario="stress")
+    gusts = {name: held_air_speeds(envs[name]) for name in ("wind", "stress")}
+    other_gusts = held_air_speeds(other_env)
+    runs = {name: run(env, ACTIONS, seed=7) for name, env in envs.items()}
+    other_policy = run(other_env, -ACTIONS, seed=7)
     same_start = ("default", "mismatch", "wind", "noisy", "s-curve")
     for name in same_start:
         np.testing.assert_array_equal(runs[name][0]["state"], runs["default"][0]["state"])
@@ -116,9 +134,8 @@ def test_same_seed_shares_every_draw_across_scenarios_and_policies():
     for name in ("mismatch", "wind", "noisy", "s-curve"):
         np.testing.assert_array_equal(column(runs[name], "disturbance", "unmatched"), unmatched)
     assert runs["mismatch"][0]["plant"] == runs["stress"][0]["plant"] == other_policy[0]["plant"]
-    wind = column(runs["wind"], "disturbance", "wind")[1:]
-    np.testing.assert_array_equal(column(runs["stress"], "disturbance", "wind")[1:], wind)
-    np.testing.assert_array_equal(column(other_policy, "disturbance", "wind")[1:], wind)
+    assert len(gusts["wind"]) == 10 * len(ACTIONS)  # one held speed per substep
+    assert gusts["stress"] == gusts["wind"] and other_gusts == gusts["wind"]
     np.testing.assert_array_equal(
         column(other_policy, "disturbance", "unmatched"),
         column(runs["stress"], "disturbance", "unmatched"),
@@ -203,15 +220,22 @@ def test_controllers_track_the_moving_reference_with_its_feed_forward():
 
 # Wind --------------------------------------------------------------------------------------------
 def test_wind_is_the_scenario_dryden_gust_on_its_own_stream_and_moves_the_payload():
-    infos = run(DPCraneEnv(scenario="wind"), ACTIONS, seed=5)
+    """The env holds the gust's air speed of each substep's start; the info is the
+    drag of the last one on the payload's horizontal velocity at the end of the step."""
+    env = DPCraneEnv(scenario="wind")
+    infos = run(env, ACTIONS, seed=5)
     rng, _ = seeding.np_random(5)
     SCENARIOS["wind"].draw_initial_state(rng)
     gust = DrydenGustWind(**SCENARIOS["wind"].wind)
     gust.reset([episode_streams(rng)[1]])
     last_substep = np.array([info["time"] - 0.001 for info in infos[1:]])
-    expected = [gust.sample(t)[0] for t in np.arange(0, last_substep[-1] + 1e-9, 0.001)][9::10]
+    speeds = [gust.speed(t)[0] for t in np.arange(0, last_substep[-1] + 1e-9, 0.001)][9::10]
+    expected = [
+        physics.relative_drag(math, env.coefs, tuple(info["state"]), w, gust.drag_gain)
+        for info, w in zip(infos[1:], speeds)
+    ]
     np.testing.assert_array_equal(column(infos, "disturbance", "wind")[1:], expected)
-    assert 5.0 < np.mean(expected) < 15.0  # about the documented 9.6 N mean
+    assert 5.0 < np.mean(expected) < 15.0  # about the documented 9.6 N mean at rest
     calm = run(DPCraneEnv(), ACTIONS, seed=5)
     assert not np.array_equal(column(infos, "state"), column(calm, "state"))
     # A user's own wind object (same kwargs) reproduces the scenario exactly.

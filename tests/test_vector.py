@@ -356,6 +356,17 @@ def test_step_before_reset_raises():
 
 
 # The straight-line fast path of the scalar env ------------------------------------
+def wind_cases(rng, size=None):
+    """The wind arguments of every mode (``physics.rk4_step``'s keywords): none, a
+    held payload force, a held air speed with a drag gain (either sign of the
+    relative speed: the payload moves at up to a few m/s here)."""
+    return (
+        {},
+        {"payload_force": rng.normal(0.0, 10.0, size)},
+        {"air_speed": rng.normal(0.0, 3.0, size), "drag_gain": float(rng.uniform(0.1, 1.0))},
+    )
+
+
 def test_straight_line_rk4_is_bit_for_bit_physics():
     rng = np.random.default_rng(0)
     plants = [TABLE2, TABLE2.replace(m_p=2.0, L1=1.0)]
@@ -366,19 +377,26 @@ def test_straight_line_rk4_is_bit_for_bit_physics():
             u, t = float(rng.normal(0.0, 100.0)), float(rng.uniform(0.0, 10.0))
             d = tuple(rng.uniform(-0.1, 0.1, 3))
             for matched in (PaperMatchedDisturbance().force, None):
-                for wind in (None, float(rng.normal(0.0, 10.0))):
-                    want = physics.rk4_step(math, c, state, u, 0.001, t, matched, d, wind)
-                    got = straight_line.rk4_step(c, state, u, 0.001, t, matched, d, wind)
+                for wind in wind_cases(rng):
+                    wind = {k: float(v) for k, v in wind.items()}
+                    want = physics.rk4_step(math, c, state, u, 0.001, t, matched, d, **wind)
+                    got = straight_line.rk4_step(c, state, u, 0.001, t, matched, d, **wind)
                     assert got == want
 
 
 def test_straight_line_code_is_traced_from_physics():
-    source = straight_line.traced_source(wind=False)
+    source = straight_line.traced_source(wind="none")
     assert source.count("tanh(") == 12  # 3 per RK4 stage (friction)
     assert source.count("cos(") == 8 and source.count("sin(") == 8  # physics.trig: 2 each
-    assert "pf" not in source and "pf" in straight_line.traced_source(wind=True)
-    baked = straight_line.traced_source(False, constants=physics.coefficients(TABLE2))
+    assert "pf" not in source and "pf" in straight_line.traced_source(wind="force")
+    relative = straight_line.traced_source(wind="air speed")
+    assert "d1, ws, kd, c_M_chp" in relative.splitlines()[0]  # the held wind arguments
+    assert relative.count("abs(") == 4  # the drag of each stage's relative speed
+    assert relative.count("cos(") == 8  # the payload speed reuses the stage's cosines
+    baked = straight_line.traced_source("none", constants=physics.coefficients(TABLE2))
     assert "c_" not in baked and " 1.0 * " not in baked and " 0.0 * " not in baked  # folded
+    with pytest.raises(ValueError, match="wind must be one of"):
+        straight_line.traced_source(wind=True)
 
 
 @pytest.mark.parametrize("num_envs", [1, 5])
@@ -408,19 +426,20 @@ def test_batched_straight_line_rk4_is_bit_for_bit_physics(num_envs):
     for c in (shared, per_instance):
         stepper = straight_line.BatchedRK4(c, num_envs)
         for matched in (PaperMatchedDisturbance().force, None):
-            for wind in (None, rng.normal(0.0, 10.0, num_envs)):
+            for wind in wind_cases(rng, num_envs):
                 state = tuple(rng.normal(0.0, 0.5, num_envs) for _ in range(6))
                 u, t = rng.normal(0.0, 100.0, num_envs), rng.uniform(0.0, 10.0, num_envs)
                 d = tuple(rng.uniform(-0.1, 0.1, num_envs) for _ in range(3))
-                want = physics.rk4_step(np, c, state, u, 0.001, t, matched, d, wind)
+                want = physics.rk4_step(np, c, state, u, 0.001, t, matched, d, **wind)
                 times = (t, t + 0.5 * 0.001, t + 0.001)
                 stages = None if matched is None else tuple(matched(tt) for tt in times)
                 for given in (matched, stages, matched):  # buffers are reused between calls
-                    got = stepper(state, u, 0.001, t, given, d, wind)
+                    got = stepper(state, u, 0.001, t, given, d, **wind)
                     for w, g in zip(want, got):
                         np.testing.assert_array_equal(g, w)
                 trig = physics.trig(np, state[2], state[4])  # as a controller hands it over
-                got = stepper.step_array(np.stack(state), u, 0.001, t, matched, d, wind, trig)
+                stacked = np.stack(state)
+                got = stepper.step_array(stacked, u, 0.001, t, matched, d, trig=trig, **wind)
                 np.testing.assert_array_equal(got, np.stack(want))
 
 
@@ -462,7 +481,7 @@ def test_integrator_reuses_the_controllers_trigonometry_only_for_the_true_state(
     env.reset(seed=0)
     env.step(np.zeros((3, 1), np.float32))
     kernels = env.unwrapped._rk4._buffers if hasattr(env, "unwrapped") else env._rk4._buffers
-    assert (("accelerations", False, "given trig") in kernels) == shared
+    assert (("accelerations", "none", "given trig") in kernels) == shared
 
 
 def test_generated_integrator_source_is_inspectable():

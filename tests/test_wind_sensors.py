@@ -2,12 +2,17 @@
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from helpers import LARGE_SWING, NO_UNMATCHED, point_positions, simulate_with_work
 
 from crane_gym import TABLE2, physics
 from crane_gym.disturbances import DrydenGustWind, NoWind, UniformUnmatchedDisturbance
+from crane_gym.envs.dp_crane import DPCraneEnv
+from crane_gym.episodes import first_episode_stream
+from crane_gym.protocols import Capability, has_capability
+from crane_gym.scenarios import Scenario
 from crane_gym.sensors import GaussianStateNoise, PerfectSensor, SensorChain, StateDelay
 
 
@@ -17,10 +22,9 @@ def gust_series(wind, times):
     return np.array([wind.speed(np.full(n, t)) - wind.mean_speed for t in times])
 
 
-def expected_gusts(wind, seed, cells):
-    """The AR(1) recursion written out from the generator: the stationary draw, then
-    one innovation per grid cell; entry ``k`` is the gust in cell ``k``."""
-    rng = np.random.default_rng(seed)
+def expected_gusts(wind, rng, cells):
+    """The AR(1) recursion written out from the generator ``rng``: the stationary
+    draw, then one innovation per grid cell; entry ``k`` is the gust in cell ``k``."""
     u = rng.normal(0.0, wind.sigma)
     out = np.empty(cells)
     for k in range(cells):
@@ -92,7 +96,7 @@ def test_gust_does_not_depend_on_how_often_it_is_sampled(dt):
     wind = DrydenGustWind(period=0.01)
     seed, cells = 7, 120
     wind.reset([np.random.default_rng(seed)])
-    expected = expected_gusts(wind, seed, cells)
+    expected = expected_gusts(wind, np.random.default_rng(seed), cells)
     steps = np.arange(int(round(cells * wind.period / dt)))
     got = gust_series(wind, steps * dt)[:, 0]
     cell = np.floor(steps * dt / wind.period + 1e-9).astype(int)
@@ -243,29 +247,40 @@ def test_constant_wind_static_equilibrium_matches_statics(wind_force):
     assert abs(acc_off[3]) > 1e-3  # a wrong angle is not an equilibrium
 
 
-def test_work_energy_balance_with_gusty_wind_on():
-    """Friction, a held cart force, the unmatched grid and Dryden gusts all at once."""
+def gusty_work_run(dt, relative):
+    """``simulate_with_work`` for 2 s of friction, a held cart force, the unmatched grid
+    and Dryden gusts: a held force, or with ``relative`` drag on the relative air speed."""
     c = physics.coefficients(TABLE2, friction=True)
+    wind = DrydenGustWind(mean_speed=5.0, intensity=0.3, length_scale=2.0, relative=relative)
+    wind.reset([np.random.default_rng(5)])
+    grid = UniformUnmatchedDisturbance()
+    grid.reset([np.random.default_rng(6)])
+    wind_of_time = wind.speed if relative else wind.sample
+    return simulate_with_work(
+        c,
+        LARGE_SWING,
+        dt,
+        int(round(2.0 / dt)),
+        lambda t: 40.0 * math.sin(2.0 * 0.01 * math.floor(t / 0.01 + 1e-9)),
+        wind_of_time=lambda t: float(wind_of_time(t)[0]),
+        unmatched_of_time=lambda t: tuple(grid.sample(t)[0].tolist()),
+        drag_gain=wind.drag_gain if relative else None,
+    )
 
-    def run(dt):
-        wind = DrydenGustWind(mean_speed=5.0, intensity=0.3, length_scale=2.0)
-        wind.reset([np.random.default_rng(5)])
-        grid = UniformUnmatchedDisturbance()
-        grid.reset([np.random.default_rng(6)])
-        return simulate_with_work(
-            c,
-            LARGE_SWING,
-            dt,
-            int(round(2.0 / dt)),
-            lambda t: 40.0 * math.sin(2.0 * 0.01 * math.floor(t / 0.01 + 1e-9)),
-            wind_of_time=lambda t: float(wind.sample(t)[0]),
-            unmatched_of_time=lambda t: tuple(grid.sample(t)[0].tolist()),
-        )
 
-    coarse, scale, _ = run(2e-3)
-    fine, _, _ = run(1e-3)
+@pytest.mark.parametrize("relative", [False, True])
+def test_work_energy_balance_with_gusty_wind_on(relative):
+    coarse, scale, _ = gusty_work_run(2e-3, relative)
+    fine, _, _ = gusty_work_run(1e-3, relative)
     assert fine / scale <= 1e-10  # a missing wind-power term would give ~1e-2
     assert 16 / 1.3 <= coarse / fine <= 16 * 1.3  # RK4's O(dt^4)
+
+
+def test_relative_drag_changes_the_gusty_run():
+    """Guards the balance above: the two wind forms give measurably different energies."""
+    _, scale, relative = gusty_work_run(2e-3, True)
+    _, _, held_force = gusty_work_run(2e-3, False)
+    assert np.abs(relative - held_force).max() / scale > 1e-4
 
 
 def test_work_energy_would_fail_without_the_wind_power_term():
@@ -276,6 +291,223 @@ def test_work_energy_would_fail_without_the_wind_power_term():
     _, scale, energies = simulate_with_work(c, LARGE_SWING, dt, steps, lambda t: 0.0, lambda t: 9.0)
     _, _, no_wind = simulate_with_work(c, LARGE_SWING, dt, steps, lambda t: 0.0)
     assert np.abs(energies - no_wind).max() / scale > 1e-4
+
+
+# Drag on the relative air speed --------------------------------------------------------
+#: The drag gain of DrydenGustWind's documented defaults, 0.5 rho C_d A.
+DEFAULT_DRAG_GAIN = 0.5 * 1.225 * 1.2 * 0.5
+#: A swing of hook and payload that starts at rest otherwise.
+SWING = (0.0, 0.0, 0.1, 0.0, 0.2, 0.0)
+
+
+def payload_speed(p, state, h=1e-6):
+    """Horizontal payload velocity by a central difference of the geometry."""
+    x, v, th, wh, tp, wp = state
+    q, qdot = np.array([x, th, tp]), np.array([v, wh, wp])
+    return (payload_x(p, q + h * qdot) - payload_x(p, q - h * qdot)) / (2 * h)
+
+
+def rk4_stage_states(c, state, u, dt, **wind):
+    """The four states at which one RK4 step evaluates the derivatives."""
+    k1 = physics.derivatives(math, c, state, u, 0.0, NO_UNMATCHED, **wind)
+    s2 = tuple(s + 0.5 * dt * k for s, k in zip(state, k1))
+    k2 = physics.derivatives(math, c, s2, u, 0.0, NO_UNMATCHED, **wind)
+    s3 = tuple(s + 0.5 * dt * k for s, k in zip(state, k2))
+    k3 = physics.derivatives(math, c, s3, u, 0.0, NO_UNMATCHED, **wind)
+    return state, s2, s3, tuple(s + dt * k for s, k in zip(state, k3))
+
+
+def random_swing(rng):
+    return tuple(
+        float(s) for s in rng.uniform([-1, -2, -1.2, -3, -1.2, -3], [3, 2, 1.2, 3, 1.2, 3])
+    )
+
+
+def test_relative_drag_is_the_drag_of_the_independent_payload_velocity():
+    """With a held air speed ``w`` the payload force is ``k (w - v_p) |w - v_p|``,
+    ``v_p`` the payload's horizontal velocity from the geometry; it enters as the
+    payload Jacobian transpose and does work at ``v_p``."""
+    p = TABLE2
+    c = physics.coefficients(p, friction=True)
+    rng = np.random.default_rng(21)
+    h = 1e-6
+    for _ in range(20):
+        state = random_swing(rng)
+        w, k = float(rng.uniform(-8, 8)), float(rng.uniform(0.1, 1.0))
+        vp = payload_speed(p, state)
+        F = k * (w - vp) * abs(w - vp)
+        assert physics.relative_drag(math, c, state, w, k) == pytest.approx(F, rel=1e-8, abs=1e-9)
+        air = {"air_speed": w, "drag_gain": k}
+        with_drag = physics.derivatives(math, c, state, 10.0, 1.0, NO_UNMATCHED, **air)
+        without = physics.derivatives(math, c, state, 10.0, 1.0, NO_UNMATCHED)
+        q = np.array(state[0::2])
+        grad = np.array(
+            [(payload_x(p, q + h * e) - payload_x(p, q - h * e)) / (2 * h) for e in np.eye(3)]
+        )
+        a, b, cc, d, e, f = physics.mass_matrix_entries(math, c, state[2], state[4])
+        M = np.array([[a, b, cc], [b, d, e], [cc, e, f]])
+        generalised = M @ (np.array(with_drag[1::2]) - np.array(without[1::2]))
+        np.testing.assert_allclose(generalised, F * grad, rtol=1e-7, atol=1e-8)
+        power = physics.mechanical_power(math, c, state, 10.0, 1.0, NO_UNMATCHED, **air)
+        baseline = physics.mechanical_power(math, c, state, 10.0, 1.0, NO_UNMATCHED)
+        assert power - baseline == pytest.approx(F * vp, rel=1e-7, abs=1e-9)
+
+
+def test_relative_drag_takes_one_wind_form():
+    c = physics.coefficients(TABLE2)
+    both = {"payload_force": 1.0, "air_speed": 5.0, "drag_gain": 0.3}
+    with pytest.raises(ValueError, match="not both"):
+        physics.rk4_step(math, c, SWING, 0.0, 1e-3, 0.0, None, NO_UNMATCHED, **both)
+    with pytest.raises(ValueError, match="not both"):
+        physics.mechanical_power(math, c, SWING, 0.0, 0.0, NO_UNMATCHED, **both)
+
+
+def test_still_air_drag_never_does_positive_work_at_any_rk4_stage():
+    """Zero wind (``mean_speed=0``, ``intensity=0``): the drag power ``F v_p`` is
+    ``-k |v_p|^3`` at every stage state of a step, so drag only ever removes energy."""
+    wind = DrydenGustWind(mean_speed=0.0, intensity=0.0)
+    wind.reset([np.random.default_rng(0)])
+    air = {"air_speed": float(wind.speed(0.0)[0]), "drag_gain": wind.drag_gain}
+    assert air["air_speed"] == 0.0
+    c = physics.coefficients(TABLE2, friction=True)
+    rng = np.random.default_rng(22)
+    checked = 0
+    for _ in range(200):
+        u = float(rng.uniform(-250, 250))
+        for stage in rk4_stage_states(c, random_swing(rng), u, 0.01, **air):
+            vp = physics.payload_velocity(math, c, stage)
+            drag_power = physics.relative_drag(math, c, stage, **air) * vp
+            assert drag_power <= 0.0
+            assert drag_power == pytest.approx(-wind.drag_gain * abs(vp) ** 3, rel=1e-12)
+            total = physics.mechanical_power(math, c, stage, u, 0.0, NO_UNMATCHED, **air)
+            baseline = physics.mechanical_power(math, c, stage, u, 0.0, NO_UNMATCHED)
+            assert total - baseline <= 1e-12 * (abs(baseline) + 1.0)
+            checked += abs(vp) > 0.1
+    assert checked > 500  # most stages move the payload: the bound is not vacuous
+
+
+def free_swing(wind, steps=600, initial=SWING):
+    """The energies and states of an undriven, frictionless crane under ``wind``,
+    one per 10 ms step (``DPCraneNominal-v0``, zero action)."""
+    env = gym.make("DPCraneNominal-v0", wind=wind).unwrapped
+    _, info = env.reset(seed=0, options={"initial_state": initial})
+    states = [info["state"]]
+    for _ in range(steps):
+        *_, terminated, truncated, info = env.step(np.zeros(1, np.float32))
+        assert not (terminated or truncated)
+        states.append(info["state"])
+    energies = np.array([physics.energy(math, env.coefs, s) for s in states])
+    return energies, np.array(states)
+
+
+def test_still_air_drag_decays_a_free_swing_and_the_ablation_does_not():
+    energies, _ = free_swing(DrydenGustWind(mean_speed=0.0, intensity=0.0))
+    E0 = energies[0]
+    assert np.diff(energies).max() <= 1e-12 * E0  # never gains energy (to rounding)
+    assert energies[-1] < 0.97 * E0  # loses a measurable part in 6 s (measured: 6 %)
+    ablation, _ = free_swing(DrydenGustWind(mean_speed=0.0, intensity=0.0, relative=False))
+    assert np.abs(ablation - E0).max() <= 1e-9 * E0  # zero force: energy conserved
+
+
+def test_relative_drag_damps_the_swing_faster_than_the_absolute_ablation():
+    """The same steady 5 m/s wind: the drag on the relative speed damps the payload
+    sway (its rate amplitude shrinks within 6 s: measured to a third); the held
+    absolute-speed force only shifts the equilibrium (measured: 93 % left)."""
+
+    def sway_rate_amplitudes(relative):
+        _, states = free_swing(DrydenGustWind(mean_speed=5.0, intensity=0.0, relative=relative))
+        rate = states[:, 5]
+        return np.abs(rate[:100]).max(), np.abs(rate[-100:]).max()
+
+    first, last = sway_rate_amplitudes(True)
+    first_ablation, last_ablation = sway_rate_amplitudes(False)
+    assert last < 0.5 * first
+    assert last_ablation > 0.8 * first_ablation
+    assert last < 0.5 * last_ablation
+
+
+def test_absolute_ablation_reproduces_the_held_force_trajectory_exactly():
+    """``relative=False`` is the earlier form: the force ``k w |w|`` of the wind speed,
+    held over each substep. Rebuilt here from the documented defaults, the AR(1) gust
+    of the wind's episode stream and ``physics.rk4_step``: the env's states are equal."""
+    env = gym.make("DPCraneNominal-v0", wind=DrydenGustWind(relative=False)).unwrapped
+    _, info = env.reset(seed=3, options={"initial_state": LARGE_SWING})
+    steps, dt = 50, env.dt
+    gusts = expected_gusts(env.wind, first_episode_stream(3, "wind"), steps)
+    state = tuple(LARGE_SWING)
+    for step in range(steps):
+        *_, info = env.step(np.zeros(1, np.float32))
+        for substep in range(10 * step, 10 * step + 10):
+            w = 5.0 + gusts[substep // 10]  # period 10 ms, dt 1 ms
+            force = DEFAULT_DRAG_GAIN * w * abs(w)
+            state = physics.rk4_step(
+                math, env.coefs, state, 0.0, dt, substep * dt, None, NO_UNMATCHED, force
+            )
+        assert info["state"].tolist() == list(state), step
+        assert info["disturbance"]["wind"] == force
+
+
+class HeldForceWind:
+    """A user's wind with only the protocol's ``reset``/``sample``: a force."""
+
+    def __init__(self, **kwargs):
+        self.inner = DrydenGustWind(**kwargs)
+
+    def reset(self, rngs, indices=None):
+        self.inner.reset(rngs, indices)
+
+    def sample(self, t):
+        return self.inner.sample(t)
+
+
+class AirSpeedWind(HeldForceWind):
+    """A user's wind that declares the air-speed capability."""
+
+    capabilities = frozenset({Capability.AIR_SPEED})
+
+    def speed(self, t):
+        return self.inner.speed(t)
+
+    @property
+    def drag_gain(self):
+        return self.inner.drag_gain
+
+
+def test_relative_switch_is_declared_as_the_air_speed_capability():
+    assert has_capability(DrydenGustWind(), Capability.AIR_SPEED)
+    assert DrydenGustWind().relative is True
+    ablation = DrydenGustWind(relative=False)
+    assert not has_capability(ablation, Capability.AIR_SPEED)
+    assert has_capability(ablation, Capability.CELL_CONSTANT)
+    assert "relative=False" in repr(ablation)
+    for bad in (1, "yes", None):
+        with pytest.raises(ValueError, match=r"DrydenGustWind\.relative"):
+            DrydenGustWind(relative=bad)
+
+
+def test_envs_pick_the_wind_form_by_the_capability():
+    """A wind without ``AIR_SPEED`` is a held force (``sample``); one with it is the
+    relative drag of its ``speed``; a scenario's ``wind`` dict passes ``relative``."""
+
+    def states(wind=None, scenario="default"):
+        env = DPCraneEnv(wind=wind, scenario=scenario, perturbed=False)
+        _, info = env.reset(seed=4, options={"initial_state": SWING})
+        out = []
+        for a in np.sin(np.arange(40) * 0.3):
+            *_, info = env.step(np.array([a], np.float32))
+            out.append(info["state"])
+        return np.array(out)
+
+    relative = states(DrydenGustWind())
+    absolute = states(DrydenGustWind(relative=False))
+    assert not np.array_equal(relative, absolute)
+    np.testing.assert_array_equal(states(HeldForceWind()), absolute)
+    np.testing.assert_array_equal(states(AirSpeedWind()), relative)
+    np.testing.assert_array_equal(states(scenario="wind"), relative)
+    ablation = Scenario("wind-ablation", "absolute-speed drag", wind={"relative": False})
+    np.testing.assert_array_equal(states(scenario=ablation), absolute)
+    with pytest.raises(ValueError, match="relative"):
+        Scenario("bad", "bad wind", wind={"relative": "no"})
 
 
 # Sensors -----------------------------------------------------------------------------

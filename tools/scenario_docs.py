@@ -50,7 +50,8 @@ def _wind(s: Scenario) -> str:
     mean_force = w.drag_gain * (w.mean_speed**2 + w.sigma**2)
     return (
         f"Dryden: {w.mean_speed:g} m/s, intensity {w.intensity:g}, L = {w.length_scale:g} m "
-        f"(mean force {mean_force:.2f} N)"
+        f"(mean force {mean_force:.2f} N at rest; "
+        f"{'drag on the relative air speed' if w.relative else 'absolute-speed ablation'})"
     )
 
 

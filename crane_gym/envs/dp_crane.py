@@ -31,6 +31,7 @@ from ..episodes import (
     scalar_info,
 )
 from ..params import TABLE2, CraneParams
+from ..protocols import Capability, has_capability
 from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, SCENARIO_SEMANTICS
 
 __all__ = [
@@ -55,11 +56,12 @@ def _finite_state(components) -> bool:
     return all(abs(s) < BLOW_UP for s in components)  # False for NaN too
 
 
-def _rk4_or_none(c, state, u, dt, t, matched, unmatched, payload_force=None):
+def _rk4_or_none(c, state, u, dt, t, matched, unmatched, *wind):
     """One float-path RK4 step, or ``None`` when a stage overflows: ``math.cos(inf)``
-    raises where numpy would return NaN, and that is divergence, not a user error."""
+    raises where numpy would return NaN, and that is divergence, not a user error.
+    ``wind`` is ``straight_line.rk4_step``'s wind arguments."""
     try:
-        return straight_line.rk4_step(c, state, u, dt, t, matched, unmatched, payload_force)
+        return straight_line.rk4_step(c, state, u, dt, t, matched, unmatched, *wind)
     except OverflowError:
         return None
     except ValueError as exc:
@@ -342,6 +344,8 @@ class DPCraneEnv(SubstepListeners, gym.Env):
         substep = int(book.substep[0])
         u = float(book.last_input[0])
         unmatched, wind_force = tuple(book.last_unmatched[0].tolist()), float(book.last_wind[0])
+        air_speed = None  # the held air speed, for a wind declaring Capability.AIR_SPEED
+        relative = wind is not None and has_capability(wind, Capability.AIR_SPEED)
         measured = book.measured[0].copy()
         command = u
         if input_fn is None:  # step(): one held input, already checked
@@ -361,6 +365,10 @@ class DPCraneEnv(SubstepListeners, gym.Env):
                 listener(np.array(state), u, t, np.array(unmatched))
             if wind is None:
                 new = _rk4_or_none(c, state, u, dt, t, matched, unmatched)
+            elif relative:  # the air speed is held; the drag follows the payload's speed
+                air_speed = float(wind.speed(t)[0])
+                wind_args = (None, air_speed, wind.drag_gain)
+                new = _rk4_or_none(c, state, u, dt, t, matched, unmatched, *wind_args)
             else:  # the gust force is held over the substep, like the unmatched draw
                 wind_force = float(wind.sample(t)[0])
                 new = _rk4_or_none(c, state, u, dt, t, matched, unmatched, wind_force)
@@ -372,6 +380,8 @@ class DPCraneEnv(SubstepListeners, gym.Env):
             if sensor is not None:
                 measured = sensor.measure(np.array(state)[None])[0]
         self._store(state, measured, substep)
+        if air_speed is not None:  # the drag at the end-of-period state
+            wind_force = physics.relative_drag(math, c, state, air_speed, wind.drag_gain)
         self._record_inputs(u, unmatched, wind_force)
         return diverged
 

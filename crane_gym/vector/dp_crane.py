@@ -62,6 +62,7 @@ from ..episodes import (
     vector_info,
 )
 from ..params import TABLE2, CraneParams
+from ..protocols import Capability, has_capability
 
 __all__ = ["DPCraneVectorEnv", "SubstepInput", "VectorInputFn", "make_dp_crane_vector"]
 
@@ -395,7 +396,9 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
         u_rec, d_rec = book.last_input.copy(), book.last_unmatched.copy()
         w_rec = book.last_wind.copy()
         command = None if held is None else actuator.saturate(held)
-        pf = trig = None
+        pf = trig = air_speed = None  # a held force, or a held air speed (AIR_SPEED)
+        relative = wind is not None and has_capability(wind, Capability.AIR_SPEED)
+        drag_gain = wind.drag_gain if relative else None
         for _ in range(self.n_substeps):
             if not active.any():
                 break
@@ -411,14 +414,16 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
             everyone = active.all()
             t_sample = t if everyone else np.where(active, t, self._sample_t)
             unmatched, d = self._unmatched.at_substeps(book.substep, t_sample, everyone)
-            if wind is not None:
+            if relative:  # instances that wait re-sample their last held speed
+                air_speed = np.asarray(wind.speed(t_sample), dtype=np.float64)
+            elif wind is not None:
                 pf = np.asarray(wind.sample(t_sample), dtype=np.float64)
             self._sample_t = t_sample
             if table is not None:
                 matched = table.stage_values(book.substep, t)
             for listener in listeners:
                 listener(np.ascontiguousarray(state.T), u, t, unmatched.copy(), active.copy())
-            new = self._rk4.step_array(state, u, dt, t, matched, d, pf, trig)
+            new = self._rk4.step_array(state, u, dt, t, matched, d, pf, trig, air_speed, drag_gain)
             all_finite = -BLOW_UP < new.min() and new.max() < BLOW_UP  # False for NaN too
             if not all_finite:
                 finite = (np.abs(new) < BLOW_UP).all(axis=0)
@@ -445,6 +450,8 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
         book.state[:] = state.T
         book.measured[:] = book.state if sensor is None else measured
         book.version += 1
+        if air_speed is not None:  # the drag at the end-of-period state, as the scalar env
+            w_rec = physics.relative_drag(np, self.coefs, tuple(state), air_speed, drag_gain)
         self._record_inputs(u_rec, d_rec, w_rec)
         return diverged
 
