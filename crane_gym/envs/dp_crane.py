@@ -21,7 +21,7 @@ from ..disturbances import (
     PaperMatchedDisturbance,
     UniformUnmatchedDisturbance,
 )
-from ..params import TABLE2, CraneParams, validate_positive
+from ..params import TABLE2, CraneParams, strict_bool, validate_positive
 from ..reference import QuinticReference, StepReference
 from ..reward import QuadraticCost
 from ..scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, Scenario, get_scenario
@@ -353,8 +353,10 @@ class DPCraneEnv(gym.Env):
             raise ValueError(
                 f"nominal_params must be a CraneParams, got {type(self.nominal_params).__name__}"
             )
-        self.perturbed = bool(perturbed)
-        self.friction = self.perturbed if friction is None else bool(friction)
+        self.perturbed = strict_bool("DPCraneEnv", "perturbed", perturbed)
+        self.friction = (
+            self.perturbed if friction is None else strict_bool("DPCraneEnv", "friction", friction)
+        )
         self.matched_disturbance = self._default_matched(matched_disturbance)
         self.unmatched_disturbance = self._default_unmatched(unmatched_disturbance)
         self.wind = scenario_wind(self.scenario, wind)
