@@ -1,6 +1,6 @@
 """Design parameters of the paper's controllers, with Table 3 as the named presets.
 
-Every place where the paper is ambiguous (``shared/paper/ERRATA.md`` items 4-9) is a
+Every place where the paper is ambiguous (``docs/ERRATA.md`` items 4-9) is a
 field here, with the reading this project takes as its default:
 
 * ERRATA 4: Table 3's ``G`` row is the surface vector ``Gamma`` of eq. (11).
