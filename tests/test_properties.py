@@ -2,7 +2,7 @@
 dissipates, the work-energy balance under random forces, and seeded reproducibility.
 
 The energy properties allow no tuned tolerance: each step's allowance is a proven bound
-(derived in ``rk4_energy_balance``), evaluated with the validated interval arithmetic
+(derived in ``EnergyRun``), evaluated with the validated interval arithmetic
 of ``tests/enclosures.py``."""
 
 import inspect
@@ -77,41 +77,6 @@ def test_random_valid_states_and_inputs_never_produce_nan(
 
 
 # Energy balance with proven allowances ---------------------------------------------------
-def rk4_energy_balance():
-    """The proven per-step bound behind the two energy properties (documentation only).
-
-    Notation: ``y_k`` the float state after ``k`` steps; ``E`` the exact energy,
-    ``E~`` its float evaluation; ``P`` the exact power of every non-conservative input
-    (``physics.mechanical_power``), so that ``dE/dt = P`` along the model's motion.
-
-    0. Augment the state with the work ``W`` (``W' = P``). ``I = E - W`` is then an
-       invariant of the exact flow, and RK4 on the augmented system is
-       ``rk4_step_and_work``: ``y_{k+1} = RK4(y_k)``, ``W_k = dt/6 (P1 + 2 P2 + 2 P3 + P4)``.
-    1. Truncation. Let ``phi(xi) = E(RK4_xi(y_k)) - E(y_k) - W_k(xi)``, one exact-arithmetic
-       step of length ``xi``. RK4 has order 4 (inputs held, the matched force taken at
-       the stage times), so ``RK4_xi = flow_xi + O(xi^5)``; ``I`` is invariant under the
-       flow, hence ``phi`` and its first four derivatives vanish at 0, and Taylor's
-       theorem gives ``phi(DT) = phi^(5)(xi*) DT^5 / 5!`` for some ``xi*`` in ``[0, DT]``.
-       Taylor arithmetic on intervals with ``xi`` as the variable encloses
-       ``phi^(5)(xi) / 5!`` for every ``xi`` in ``[0, DT]`` at once, so
-       ``|phi(DT)| <= tau_k := DT^5 max |[phi_5]|``. (The enclosures of ``phi_1..phi_4``
-       must contain 0; asserting that also checks ``E' = P`` for the model itself.)
-    2. Rounding of the step. The float step ``y_{k+1}`` and the exact-arithmetic step
-       ``RK4(y_k)`` both lie in the box ``H``, the hull of ``y_{k+1}`` and the enclosure
-       of ``RK4(y_k)``, so ``|E(y_{k+1}) - E(RK4(y_k))| <= width E(H)``.
-    3. Rounding of the evaluations. ``E~(y)`` and ``E(y)`` both lie in the enclosure
-       ``[E(y)]`` (the float operations are the ones the enclosure rounds outwards; the
-       test asserts the float values are inside), so ``|E~ - E| <= width [E]``; likewise
-       for the float work. Forming ``E~_{k+1} - E~_k`` errs by at most
-       ``2^-53 (|E~_{k+1}| + |E~_k|)`` (twice that is allowed).
-
-    Summing, ``(E~_{k+1} - E~_k) - W_k`` lies within ``tau_k + rho_k`` of 0, ``rho_k`` the
-    widths of steps 2-3. Without inputs ``W_k`` is the friction work, ``<= 0`` when friction
-    only dissipates (``P = -F_f(v) v`` with ``F_f`` odd and of the sign of ``v``, as eq. 7
-    is for ``beta1 >= beta2``), so then ``E~_{k+1} - E~_k <= tau_k + rho_k``.
-    """
-
-
 def rk4_step_and_work(xp, c, state, u, dt, t, matched, D, wind=None):
     """The RK4 step of ``physics.rk4_step`` together with the same RK4 step of the work
     equation ``W' = P`` (``P`` = ``physics.mechanical_power``): ``(new state, work)``,
@@ -137,7 +102,39 @@ def rk4_step_and_work(xp, c, state, u, dt, t, matched, D, wind=None):
 @dataclass
 class EnergyRun:
     """A float RK4 run (``physics.rk4_step``) with the float energies and step works, and
-    the proven allowances of :func:`rk4_energy_balance` for its steps."""
+    the proven per-step allowances of the two energy properties, derived here.
+
+    Notation: ``y_k`` the float state after ``k`` steps; ``E`` the exact energy,
+    ``E~`` its float evaluation; ``P`` the exact power of every non-conservative input
+    (``physics.mechanical_power``), so that ``dE/dt = P`` along the model's motion.
+
+    0. Augment the state with the work ``W`` (``W' = P``). ``I = E - W`` is then an
+       invariant of the exact flow, and RK4 on the augmented system is
+       ``rk4_step_and_work``: ``y_{k+1} = RK4(y_k)``, ``W_k = dt/6 (P1 + 2 P2 + 2 P3 + P4)``.
+    1. Truncation. Let ``phi(xi) = E(RK4_xi(y_k)) - E(y_k) - W_k(xi)``, one exact-arithmetic
+       step of length ``xi``. RK4 has order 4 (inputs held, the matched force taken at
+       the stage times), so ``RK4_xi = flow_xi + O(xi^5)``; ``I`` is invariant under the
+       flow, hence ``phi`` and its first four derivatives vanish at 0, and Taylor's
+       theorem gives ``phi(DT) = phi^(5)(xi*) DT^5 / 5!`` for some ``xi*`` in ``[0, DT]``.
+       Taylor arithmetic on intervals with ``xi`` as the variable encloses
+       ``phi^(5)(xi) / 5!`` for every ``xi`` in ``[0, DT]`` at once, so
+       ``|phi(DT)| <= tau_k := DT^5 max |[phi_5]|``. (The enclosures of ``phi_1..phi_4``
+       contain their value 0 at ``xi = 0``; the test asserts it, which a model whose
+       power ``P`` missed a term, ``E' != P``, would fail.)
+    2. Rounding of the step. The float step ``y_{k+1}`` and the exact-arithmetic step
+       ``RK4(y_k)`` both lie in the box ``H``, the hull of ``y_{k+1}`` and the enclosure
+       of ``RK4(y_k)``, so ``|E(y_{k+1}) - E(RK4(y_k))| <= width E(H)``.
+    3. Rounding of the evaluations. ``E~(y)`` and ``E(y)`` both lie in the enclosure
+       ``[E(y)]`` (the float operations are the ones the enclosure rounds outwards; the
+       test asserts the float values are inside), so ``|E~ - E| <= width [E]``; likewise
+       for the float work. Forming ``E~_{k+1} - E~_k`` errs by at most
+       ``2^-53 (|E~_{k+1}| + |E~_k|)`` (twice that is allowed).
+
+    Summing, ``(E~_{k+1} - E~_k) - W_k`` lies within ``tau_k + rho_k`` of 0, ``rho_k`` the
+    widths of steps 2-3. Without inputs ``W_k`` is the friction work, ``<= 0`` when friction
+    only dissipates (``P = -F_f(v) v`` with ``F_f`` odd and of the sign of ``v``, as eq. 7
+    is for ``beta1 >= beta2``), so then ``E~_{k+1} - E~_k <= tau_k + rho_k``.
+    """
 
     c: physics.Coefficients
     states: np.ndarray  # (n + 1, 6)
@@ -180,7 +177,7 @@ class EnergyRun:
         return physics.energy(INTERVAL_MATH, self.c, tuple(components))
 
     def rounding(self):
-        """``(rho, work enclosure)``: ``rho_k`` of steps 2-3 of :func:`rk4_energy_balance`
+        """``(rho, work enclosure)``: ``rho_k`` of steps 2-3 of :class:`EnergyRun`
         for every step, and the enclosure of each step's exact work ``W_k``."""
         steps = np.arange(len(self.times))
         E = self._energy_of(point(self.states[:, i]) for i in range(6))
@@ -196,7 +193,7 @@ class EnergyRun:
         return w[1:] + w[:-1] + width(E_step) + 2.0 * subtraction, work
 
     def truncation(self, steps) -> np.ndarray:
-        """``tau_k = DT^5 max |[phi_5]|`` (step 1 of :func:`rk4_energy_balance`)."""
+        """``tau_k = DT^5 max |[phi_5]|`` (step 1 of :class:`EnergyRun`)."""
         order = RK4_ERROR_ORDER
         lo, hi = np.zeros((order + 1, len(steps))), np.zeros((order + 1, len(steps)))
         hi[0], lo[1], hi[1] = DT, 1.0, 1.0  # the step length xi in [0, DT], the variable
@@ -214,7 +211,7 @@ class EnergyRun:
 @example(state=(0.0, 0.0, 0.0, 0.0, 0.0, 0.125))
 def test_energy_never_increases_with_friction_on_and_no_inputs(state):
     """Per step the float energy rises by no more than the proven ``tau_k + rho_k`` of
-    :func:`rk4_energy_balance`, and no step's friction work is proven positive.
+    :class:`EnergyRun`, and no step's friction work is proven positive.
 
     ``tau_k`` costs a Taylor pass, so it is only evaluated for the steps whose rise
     exceeds ``rho_k`` (for a payload-only swing the hook's potential
@@ -239,7 +236,7 @@ def test_work_energy_balance_under_random_piecewise_constant_forces(
 ):
     """Every step's ``E(t + dt) - E(t)`` equals the RK4 work of every input (actuator,
     friction, matched, unmatched, wind) within the proven ``tau_k + rho_k`` of
-    :func:`rk4_energy_balance`; a missing power term would miss by its work, ~1e-3 J."""
+    :class:`EnergyRun`; a missing power term would miss by its work, ~1e-3 J."""
     matched_fn = PaperMatchedDisturbance().force if matched else None
     c = physics.coefficients(TABLE2, friction=True)
     run = EnergyRun.simulate(c, state, STEPS, piecewise(forces), matched_fn, D, wind)
