@@ -17,8 +17,10 @@ over ``xp`` and plain operators, on such series:
 Rounding model: IEEE double arithmetic rounds to nearest (relative error <= 2^-53, or an
 absolute 2^-1075 below the normal range); each result here is widened by
 ``4 * 2^-52`` relative plus the smallest subnormal, which covers that error and the
-rounding of the widening itself. ``sin``, ``cos`` and ``tanh`` are taken to be within
-4 ulp (glibc and NumPy document at most 1-2 ulp for these) and widened by 8 ulp.
+rounding of the widening itself. ``sin``, ``cos`` and ``tanh`` (NumPy's and ``math``'s)
+are assumed within 4 ulp of the exact value and widened by 8 ulp; glibc's manual lists
+at most 2 ulp for them on x86-64, and ``tests/test_enclosures.py`` checks the
+enclosures against 40-digit evaluations.
 """
 
 from __future__ import annotations
