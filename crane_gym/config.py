@@ -28,7 +28,7 @@ from .disturbances import (
     PaperMatchedDisturbance,
     UniformUnmatchedDisturbance,
 )
-from .params import TABLE2, CraneParams, validate_positive
+from .params import TABLE2, CraneParams, strict_bool, validate_positive
 from .protocols import MatchedDisturbance, SensorModel, UnmatchedDisturbance, Wind
 from .reward import QuadraticCost
 from .scenarios import Scenario, get_scenario
@@ -55,12 +55,6 @@ MAX_OBSERVED_SPEED = 20.0  # [m/s]
 MAX_OBSERVED_RATE = 50.0  # [rad/s]
 
 _OWNER = "DPCraneEnv"
-
-
-def _strict_bool(name: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{_OWNER}.{name} must be True or False, got {value!r}")
-    return bool(value)
 
 
 def _check_params(name: str, value) -> CraneParams:
@@ -182,8 +176,8 @@ class CraneConfig:
             "nominal_params", TABLE2 if nominal_params is None else nominal_params
         )
         scenario = get_scenario(scenario)
-        perturbed = _strict_bool("perturbed", perturbed)
-        friction = perturbed if friction is None else _strict_bool("friction", friction)
+        perturbed = strict_bool(_OWNER, "perturbed", perturbed)
+        friction = perturbed if friction is None else strict_bool(_OWNER, "friction", friction)
         matched = cls._part(
             "matched_disturbance", matched_disturbance, perturbed,
             PaperMatchedDisturbance, NoMatchedDisturbance, MatchedDisturbance,
