@@ -1,6 +1,5 @@
 """The scenario registry: every entry valid, lookups, parameter ranges and draws."""
 
-import inspect
 import math
 
 import numpy as np
@@ -21,7 +20,6 @@ from crane_gym.scenarios import (
 #: The scenario names the suite documents and the benchmark presets use.
 REQUIRED = ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "wind", "noisy", "s-curve",
             "stress")  # fmt: skip
-ENV_ACCEPTS_SCENARIO = "scenario" in inspect.signature(dp_crane.DPCraneEnv.__init__).parameters
 
 
 # Registry ------------------------------------------------------------------------------
@@ -216,8 +214,7 @@ def test_scenario_rejects_empty_name_and_normalises_sequences():
     assert isinstance(s.sensor_noise, tuple)
 
 
-# Env integration (lands with the lead's integration) -------------------------------------
-@pytest.mark.skipif(not ENV_ACCEPTS_SCENARIO, reason="DPCraneEnv has no scenario= kwarg yet")
+# Env integration -------------------------------------------------------------------------
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_every_scenario_makes_an_env_that_steps(name):
     import gymnasium as gym
