@@ -4,49 +4,85 @@ Example (regenerates ``docs/RESULTS.md`` and ``docs/figures/results_*``)::
 
     python -m agents.benchmark --preset results
 
-or any mix::
+or any mix, under any condition::
 
     python -m agents.benchmark --policies nsstc ismc zero agents/zoo/DPCraneResidual-v0 \\
-        --scenarios paper-zero random-ic --episodes 10 --out runs/benchmark
+        --scenarios paper-zero random-ic --episodes 100 --plant m_p=9.0 --target 1.5
 
-Every policy runs episode ``k`` of a scenario with seed ``seed_start + k`` on an env
-made with ``scenario=name``: the same start, plant, gusts, sensor noise and
-disturbance stream, all drawn from ``env.np_random`` (and the streams spawned from it)
-seeded by ``reset(seed=...)``
-(:mod:`agents.scenarios`). Each policy runs on the env
-configuration it needs (baselines on ``DPCrane-v0`` with ``control_period=0.001``,
-agents on the env they were trained on) but every record is taken at the 1 kHz
-physics substep grid (:mod:`agents.rollout`), so all metrics compare like with like.
+Every policy runs episode ``k`` of a scenario with seed ``seed_start + k``: the same
+start, plant, gusts, sensor noise and disturbance stream, all drawn from the
+instance's generator (and the streams spawned from it) seeded by ``reset(seed=...)``
+(:mod:`agents.scenarios`). All episodes of a (policy, scenario) run as one batch of
+the env's native vector env (at most :data:`MAX_BATCH` at once), which equals that
+many scalar envs; ``scalar=True`` (``--scalar``) runs them one at a time on scalar
+envs instead, with the same per-episode metrics (``tests/test_vector_benchmark.py``).
+Each policy runs on the env it needs (a baseline inside ``DPCraneResidual-v0`` with
+a zero residual, an agent on the env it was trained on) and every record is taken
+at the 1 kHz physics substep grid (:mod:`agents.rollout`), so all metrics compare
+like with like.
+
+Conditions apply to every policy's env: ``env_kwargs`` (``--env-kwargs``,
+``--plant``, ``--nominal``) where the policy's env id takes the keyword, and reset
+``options`` (``--target``, ``--initial-state``) in every episode. ``params`` is the
+plant alone; the controllers keep ``nominal_params`` (Table 2 unless set), so a
+plant change is a model mismatch.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 import shlex
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
 
 import gymnasium as gym
+from gymnasium.envs.registration import load_env_creator
 from tqdm.auto import tqdm
+
+import crane_gym
+from crane_gym.config import CraneConfig
+from crane_gym.params import TABLE2, CraneParams
 
 from . import ZOO_DIR
 from .cli import TRUST_EPILOG, HelpFormatter
-from .envs import check_env_id
-from .policies import PolicySpec, load_policy_spec
+from .envs import check_env_id, parse_env_kwargs
+from .policies import PolicySpec, batch_predictor, load_policy_spec
 from .results import METRIC_COLUMNS, BenchmarkResult
-from .rollout import SubstepRecorder, run_episode
+from .rollout import run_scalar_episodes, run_vector_episodes
 from .scenarios import BENCHMARK_SEED_START, SCENARIOS, Scenario, get_scenario
 from .stats import MIN_PAIRS
 
-__all__ = ["DEFAULT_EPISODES", "PRESETS", "build_parser", "main", "run_benchmark"]
+__all__ = [
+    "DEFAULT_EPISODES",
+    "MAX_BATCH",
+    "PRESETS",
+    "build_parser",
+    "main",
+    "BenchmarkPlan",
+    "plan_benchmark",
+    "policy_env_kwargs",
+    "run_benchmark",
+    "run_plan",
+]
 
 #: Episodes per policy and scenario of a plain run: enough pairs for significance marks.
 DEFAULT_EPISODES = 2 * MIN_PAIRS
+#: Most episodes in one vector env: its 1 kHz record holds about 1 MB per 10 s episode.
+MAX_BATCH = 128
 #: Plot samples: every 10th substep (10 ms) is plenty for time responses.
 PLOT_STRIDE = 10
+#: Env keywords that are not conditions: they choose the policy or the scenario.
+NOT_CONDITIONS = {
+    "scenario": "--scenarios (or Scenario objects)",
+    "baseline": "the policy name",
+    "controller_kwargs": "a baseline file, name@file.yml",
+}
 
 PRESETS = {
     "results": {
@@ -59,7 +95,7 @@ PRESETS = {
             f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
         ],
         "scenarios": ["paper-zero", "paper-nonzero", "random-ic", "mismatch"],
-        "episodes": 20,
+        "episodes": 100,
         "out": "docs/figures",
         "report": "docs/RESULTS.md",
         "probes": True,
@@ -79,70 +115,215 @@ def _downsample(traj) -> dict:
     }
 
 
-def _make_env(spec: PolicySpec, scenario: Scenario, duration: float | None):
-    kwargs = {**spec.env_kwargs, "scenario": scenario.name}
+# Conditions -----------------------------------------------------------------------
+@cache
+def env_keywords(env_id: str) -> frozenset[str]:
+    """The keywords ``gym.make(env_id, ...)`` takes: its entry point's named
+    parameters and, for a crane-gym id, every crane keyword."""
+    entry = gym.spec(env_id).entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    named = {
+        p.name
+        for p in inspect.signature(creator).parameters.values()
+        if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
+    }
+    if env_id in crane_gym.ENV_IDS:
+        named |= {"params", *CraneConfig.keywords()}
+    return frozenset(named)
+
+
+def check_conditions(specs: Sequence[PolicySpec], env_kwargs: dict) -> None:
+    """ValueError for a condition keyword that chooses a policy or scenario, or that
+    no policy's env takes."""
+    for key in env_kwargs:
+        if key in NOT_CONDITIONS:
+            raise ValueError(
+                f"env kwarg {key!r} is not a condition; set it with {NOT_CONDITIONS[key]}"
+            )
+        if not any(key in env_keywords(s.env_id) for s in specs):
+            ids = sorted({s.env_id for s in specs})
+            raise ValueError(f"env kwarg {key!r} is not a keyword of any policy's env {ids}")
+
+
+def policy_env_kwargs(spec: PolicySpec, env_kwargs: dict, duration: float | None = None) -> dict:
+    """The policy's own env kwargs with the conditions its env id takes, and
+    ``episode_duration`` if ``duration`` is given."""
+    accepted = env_keywords(spec.env_id)
+    kwargs = {**spec.env_kwargs, **{k: v for k, v in env_kwargs.items() if k in accepted}}
     if duration is not None:
         kwargs["episode_duration"] = duration
-    return gym.make(spec.env_id, **kwargs)
+    return kwargs
 
 
-def run_benchmark(
+def _check_scenarios(scenarios: Sequence[Scenario | str]) -> list[Scenario]:
+    out = [get_scenario(s) for s in scenarios]
+    names = [s.name for s in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"scenario names must be unique, got {names}")
+    return out
+
+
+def _scenario_kwargs(spec: PolicySpec, scenario: Scenario) -> dict:
+    """The env kwargs of ``spec`` on ``scenario`` (which replaces any in a model's config)."""
+    return {**spec.env_kwargs, "scenario": scenario}
+
+
+def _check_episode_starts(specs, scenarios, seed: int, options: dict | None) -> None:
+    """Make and reset every env once (scalar, cheap), so a bad condition fails before
+    the first batch rather than after hours."""
+    for spec in specs:
+        for sc in scenarios:
+            env = gym.make(spec.env_id, **_scenario_kwargs(spec, sc))
+            try:
+                env.reset(seed=seed, options=options)
+            finally:
+                env.close()
+
+
+# Running --------------------------------------------------------------------------
+def _chunks(seeds: list[int]) -> list[list[int]]:
+    """``seeds`` in equal consecutive batches of at most :data:`MAX_BATCH`."""
+    count = -(-len(seeds) // MAX_BATCH)
+    size = -(-len(seeds) // count)
+    return [seeds[i : i + size] for i in range(0, len(seeds), size)]
+
+
+def _vector_episodes(spec, policy, sc, seeds, options, bar):
+    predict = batch_predictor(policy)
+    for chunk in _chunks(seeds):
+        env = gym.make_vec(
+            spec.env_id,
+            num_envs=len(chunk),
+            vectorization_mode="vector_entry_point",
+            **_scenario_kwargs(spec, sc),
+        )
+        try:
+            yield from run_vector_episodes(env.unwrapped, chunk, predict, options)
+        finally:
+            env.close()
+        bar.update(len(chunk))
+
+
+def _scalar_episodes(spec, policy, sc, seeds, options, bar):
+    env = gym.make(spec.env_id, **_scenario_kwargs(spec, sc))
+    try:
+        for episode in run_scalar_episodes(env, policy, seeds, options):
+            yield episode
+            bar.update()
+    finally:
+        env.close()
+
+
+def _uses_vector_env(spec: PolicySpec, scalar: bool) -> bool:
+    return not scalar and gym.spec(spec.env_id).vector_entry_point is not None
+
+
+@dataclass(frozen=True)
+class BenchmarkPlan:
+    """A validated benchmark run (:func:`plan_benchmark`); :func:`run_plan` runs it."""
+
+    specs: list[PolicySpec]  # with the conditions applied to their env kwargs
+    scenarios: list[Scenario]
+    seeds: list[int]
+    reference: str | None
+    env_kwargs: dict
+    options: dict | None
+    scalar: bool
+
+
+def plan_benchmark(
     specs: Sequence[PolicySpec],
-    scenarios: Sequence[Scenario],
+    scenarios: Sequence[Scenario | str],
     episodes: int,
     seed_start: int = BENCHMARK_SEED_START,
     duration: float | None = None,
     reference: str | None = "nsstc",
-    progress: bool = True,
-) -> BenchmarkResult:
-    """Run every policy on every scenario for ``episodes`` seeded episodes."""
+    *,
+    env_kwargs: dict | None = None,
+    options: dict | None = None,
+    scalar: bool = False,
+) -> BenchmarkPlan:
+    """Check the arguments of :func:`run_benchmark` (ValueError), including that every
+    policy's env takes the conditions and starts an episode with ``options``."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policy labels must be unique, got {labels}; use label=path")
+    env_kwargs = dict(env_kwargs or {})
+    if duration is not None and "episode_duration" in env_kwargs:
+        raise ValueError("give the episode length once: duration or env_kwargs['episode_duration']")
+    check_conditions(specs, env_kwargs)
+    scenarios = _check_scenarios(scenarios)
     seeds = [seed_start + k for k in range(episodes)]
+    specs = [replace(s, env_kwargs=policy_env_kwargs(s, env_kwargs, duration)) for s in specs]
+    options = dict(options) if options else None
+    _check_episode_starts(specs, scenarios, seeds[0], options)
+    reference = reference if reference in labels else None
+    return BenchmarkPlan(specs, scenarios, seeds, reference, env_kwargs, options, scalar)
+
+
+def run_plan(plan: BenchmarkPlan, progress: bool = True) -> BenchmarkResult:
+    """Run every policy of ``plan`` on every scenario, episode ``k`` with seed ``k``."""
     result = BenchmarkResult(
-        list(specs), list(scenarios), seeds, reference=reference if reference in labels else None
+        list(plan.specs), list(plan.scenarios), list(plan.seeds), reference=plan.reference
     )
-    bar = tqdm(total=len(specs) * len(scenarios) * episodes, disable=not progress, unit="ep")
-    with bar:
-        for spec in specs:
-            for sc in scenarios:
-                env = _make_env(spec, sc, duration)
-                policy = spec.build(env)
-                recorder = SubstepRecorder(env, spec.xi_source(env, policy))
+    result.conditions = {"env_kwargs": plan.env_kwargs, "options": plan.options or {}}
+    seeds = plan.seeds
+    total = len(plan.specs) * len(plan.scenarios) * len(seeds)
+    with tqdm(total=total, disable=not progress, unit="ep") as bar:
+        for spec in plan.specs:
+            policy = spec.build()
+            vector = _uses_vector_env(spec, plan.scalar)
+            run = _vector_episodes if vector else _scalar_episodes
+            for sc in plan.scenarios:
                 bar.set_description(f"{spec.label} / {sc.name}")
-                for k, seed in enumerate(seeds):
-                    traj, ret, info = run_episode(env, policy, recorder, seed, None)
-                    result.rows.append(_row(spec, sc, k, seed, traj, ret, info))
+                outcomes = run(spec, policy, sc, seeds, plan.options, bar)
+                for k, (seed, (traj, ret, reason)) in enumerate(zip(seeds, outcomes)):
+                    result.rows.append(_row(spec, sc, k, seed, traj, ret, reason))
                     if k == 0:
                         result.examples[(spec.label, sc.name)] = _downsample(traj)
-                    bar.update()
-                env.close()
     return result
 
 
-def run_probes(result: BenchmarkResult, duration: float | None = None) -> list[dict]:
+def run_benchmark(
+    specs: Sequence[PolicySpec],
+    scenarios: Sequence[Scenario | str],
+    episodes: int,
+    *,
+    progress: bool = True,
+    **kwargs,
+) -> BenchmarkResult:
+    """Run every policy on every scenario (a :class:`Scenario` or a registered name)
+    for ``episodes`` seeded episodes. ``kwargs`` are :func:`plan_benchmark`'s:
+    ``seed_start``, ``duration``, ``reference``, the conditions ``env_kwargs``
+    (applied where each policy's env id takes them, see :func:`policy_env_kwargs`)
+    and reset ``options`` (``target``, ``initial_state``) of every episode, and
+    ``scalar`` to run the episodes one at a time on scalar envs instead of batched on
+    the native vector env (the same metrics, much slower)."""
+    return run_plan(plan_benchmark(specs, scenarios, episodes, **kwargs), progress)
+
+
+def run_probes(result: BenchmarkResult) -> list[dict]:
     """:func:`agents.probes.authority_probes` for every agent env in the run (once per
-    env id and kwargs), on the first scenario and seed."""
+    env id and kwargs), on the first scenario and seed, under the run's conditions
+    (the specs carry its env kwargs)."""
     from .probes import authority_probes
 
     rows, done = [], set()
+    scenario, seed = result.scenarios[0], result.seeds[0]
+    options = result.conditions.get("options") or None
     for spec in result.specs:
         key = (spec.env_id, repr(sorted(spec.env_kwargs.items())))
         if spec.kind != "model" or key in done:
             continue
         done.add(key)
-        kwargs = dict(spec.env_kwargs)
-        if duration is not None:
-            kwargs["episode_duration"] = duration
-        probe = authority_probes(spec.env_id, kwargs, result.scenarios[0], result.seeds[0])
-        rows += [{"policy": spec.label, "scenario": result.scenarios[0].name, **r} for r in probe]
+        probe = authority_probes(spec.env_id, spec.env_kwargs, scenario, seed, options)
+        rows += [{"policy": spec.label, "scenario": scenario.name, **r} for r in probe]
     return rows
 
 
-def _row(spec, sc, k, seed, traj, ret, info) -> dict:
+def _row(spec, sc, k, seed, traj, ret, reason) -> dict:
     from crane_gym.metrics import episode_metrics
 
     metrics = episode_metrics(traj)
@@ -153,7 +334,7 @@ def _row(spec, sc, k, seed, traj, ret, info) -> dict:
         "seed": seed,
         "return": float(ret),
         "terminated": bool(traj.terminated),
-        "termination_reason": info.get("termination_reason", ""),
+        "termination_reason": reason,
         "duration": float(traj.t[-1] - traj.t[0] + (traj.t[1] - traj.t[0])),
     }
     row.update({m: metrics.get(m, math.nan) for m in METRIC_COLUMNS})
@@ -179,8 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policies",
         nargs="+",
-        help="nsstc, mstc, ismc, zero, or [label=]path to a saved SB3 model (.zip or folder) "
-        f"(default: the preset's, else {' '.join(DEFAULT_POLICIES)})",
+        help="[label=] a controller of baselines.CONTROLLERS (nsstc, mstc, ismc, ...), "
+        "optionally name@file.yml with its controller_kwargs, zero, or a path to a saved SB3 "
+        f"model (.zip or folder) (default: the preset's, else {' '.join(DEFAULT_POLICIES)})",
     )
     p.add_argument(
         "--scenarios",
@@ -205,6 +387,58 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         help="episode length [s] (default: each env's own episode_duration)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        default=None,
+        metavar="KEY=VALUE",
+        help="conditions for every policy's env where its id takes the keyword: key=value "
+        "pairs (values parsed as YAML) or one JSON object, e.g. rate_limit=2000 "
+        "control_period=0.02; the plant and the nominal model have their own flags",
+    )
+    p.add_argument(
+        "--plant",
+        nargs="+",
+        default=None,
+        metavar="FIELD=VALUE",
+        help="the plant integrated (params): Table 2 with these CraneParams fields changed, "
+        "e.g. m_p=9.0; the controllers keep their nominal model, so this is a mismatch",
+    )
+    p.add_argument(
+        "--nominal",
+        nargs="+",
+        default=None,
+        metavar="FIELD=VALUE",
+        help="the model the controllers know (nominal_params): Table 2 with these fields "
+        "changed; the plant is unchanged unless --plant says otherwise",
+    )
+    p.add_argument(
+        "--target",
+        type=float,
+        default=None,
+        help="target cart position [m] of every episode (a reset option; default: the scenario's)",
+    )
+    p.add_argument(
+        "--initial-state",
+        type=float,
+        nargs=6,
+        default=None,
+        metavar="X",
+        help="initial state x x' theta_h theta_h' theta_p theta_p' of every episode (a reset "
+        "option; default: the scenario's)",
+    )
+    p.add_argument(
+        "--scalar",
+        action="store_true",
+        help="run the episodes one at a time on scalar envs (the reference the default "
+        "batched vector path equals to 1e-9; much slower)",
+    )
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch intra-op threads for the models' predictions",
     )
     p.add_argument(
         "--reference",
@@ -282,6 +516,41 @@ def _resolve_reference(args, specs, parser) -> str | None:
     return args.reference
 
 
+def parse_params(items: Sequence[str], flag: str) -> CraneParams:
+    """Table 2 with the ``field=value`` changes of ``items`` (ValueError naming ``flag``)."""
+    changes = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        try:
+            changes[key.strip()] = float(text)
+        except ValueError:
+            sep = ""
+        if not sep or not key.strip():
+            raise ValueError(f"{flag} entries must look like field=number, got {item!r}")
+    try:
+        return TABLE2.replace(**changes)
+    except ValueError as exc:
+        raise ValueError(f"{flag}: {exc}") from None
+
+
+def _conditions(args) -> tuple[dict, dict]:
+    """``(env_kwargs, reset options)`` of the condition flags."""
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    for key, flag in (("params", "--plant"), ("nominal_params", "--nominal")):
+        if key in env_kwargs:
+            raise ValueError(f"--env-kwargs cannot set {key}; use {flag} field=value")
+    if args.plant:
+        env_kwargs["params"] = parse_params(args.plant, "--plant")
+    if args.nominal:
+        env_kwargs["nominal_params"] = parse_params(args.nominal, "--nominal")
+    options = {}
+    if args.target is not None:
+        options["target"] = args.target
+    if args.initial_state is not None:
+        options["initial_state"] = list(args.initial_state)
+    return env_kwargs, options
+
+
 def _resolve_args(args, parser):
     preset = PRESETS.get(args.preset, {})
     for key in ("policies", "scenarios", "episodes", "out", "report", "probes", "notes"):
@@ -301,8 +570,11 @@ def _resolve_args(args, parser):
         specs = [load_policy_spec(p, args.model_env) for p in args.policies]
         for spec in specs:
             check_env_id(spec.env_id)
+        args.env_kwargs, args.options = _conditions(args)
     except ValueError as exc:
         parser.error(str(exc))
+    if args.torch_threads < 1:
+        parser.error(f"--torch-threads must be >= 1, got {args.torch_threads}")
     args.reference = _resolve_reference(args, specs, parser)
     return specs, scenarios
 
@@ -318,17 +590,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     specs, scenarios = _resolve_args(args, parser)
     started = time.perf_counter()
-    result = run_benchmark(
-        specs,
-        scenarios,
-        args.episodes,
-        seed_start=args.seed_start,
-        duration=args.duration,
-        reference=args.reference,
-        progress=args.progress_bar,
-    )
+    try:
+        plan = plan_benchmark(
+            specs, scenarios, args.episodes, args.seed_start, args.duration, args.reference,
+            env_kwargs=args.env_kwargs, options=args.options, scalar=args.scalar,
+        )  # fmt: skip
+    except ValueError as exc:
+        parser.error(str(exc))
+    if any(s.kind == "model" for s in specs):
+        import torch
+
+        torch.set_num_threads(args.torch_threads)
+    result = run_plan(plan, progress=args.progress_bar)
     if args.probes:
-        result.probes = run_probes(result, duration=args.duration)
+        result.probes = run_probes(result)
     from .report import write_outputs
 
     written = write_outputs(

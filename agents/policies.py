@@ -2,13 +2,24 @@
 
 A policy spec on the command line is one of
 
-* ``nsstc``, ``mstc``, ``ismc``: a baseline from :mod:`baselines`, run on
-  ``DPCrane-v0`` with ``control_period=0.001`` (one controller update per substep);
+* a name of :data:`baselines.CONTROLLERS` (``nsstc``, ``mstc``, ``ismc``, ...): that
+  controller inside ``DPCraneResidual-v0`` (``baseline=name``) with a zero residual,
+  so it computes the force at every 1 ms physics substep of each 10 ms env step, on
+  the crane's nominal model;
+* ``name@file.yml``: the same controller with the parameters of a baseline file
+  (:func:`read_baseline_file`: ``baseline``, ``controller_kwargs`` and optional
+  ``env_kwargs``, e.g. tuned gains);
 * ``zero``: zero cart force on ``DPCrane-v0``;
-* a path to a saved SB3 model (``.zip``, or a folder holding ``model.zip``), optionally
-  ``label=path``. The model's ``config.yml`` (written by ``agents.train``) names its
-  algorithm, env id and env kwargs; its VecNormalize statistics are found next to it
+* a path to a saved SB3 model (``.zip``, or a folder holding ``model.zip``). The
+  model's ``config.yml`` (written by ``agents.train``) names its algorithm, env id
+  and env kwargs; its VecNormalize statistics are found next to it
   (:func:`agents.envs.find_vecnormalize`) and applied to every observation.
+
+Any of them may be prefixed ``label=``. A model's policy network is evaluated in
+float64 (:func:`float64_policy`), so its actions do not depend on how many
+observations are evaluated together: float32 matrix products round differently for
+a batch of one and a batch of many, which would make the benchmark's vector and
+scalar paths disagree at about 1e-6 in the actions.
 
 Trust: SB3 unpickles parts of a model zip, so loading a model can run code; load only
 models you trained or trust. The statistics are read from ``vecnormalize.npz`` (plain
@@ -18,6 +29,8 @@ arrays, no unpickling) when it exists, else from the pickle with a warning
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,33 +43,79 @@ from .config import ALGOS, resolve_class
 from .envs import find_vecnormalize
 from .normalization import load_stats
 
-__all__ = ["BASELINE_NAMES", "PolicySpec", "ZeroPolicy", "load_policy_spec"]
+__all__ = [
+    "BASELINE_ENV_ID",
+    "BASELINE_FILE_KEYS",
+    "PolicySpec",
+    "ZeroPolicy",
+    "baseline_names",
+    "batch_predictor",
+    "float64_policy",
+    "load_policy_spec",
+    "read_baseline_file",
+]
 
-BASELINE_NAMES = ("nsstc", "mstc", "ismc")
-BASE_ENV_ID = "DPCrane-v0"
-CONTROLLER_PERIOD = 0.001  # [s] the paper's 1 kHz loop
+#: The env a baseline runs in: the controller at every substep, under a zero residual.
+BASELINE_ENV_ID = "DPCraneResidual-v0"
+ZERO_ENV_ID = "DPCrane-v0"
+#: The keys of a baseline file (``name@file.yml``); only ``controller_kwargs`` is required.
+BASELINE_FILE_KEYS = ("baseline", "controller_kwargs", "env_kwargs")
+#: Env keywords a baseline file may not set: they define the policy or the scenario.
+_POLICY_KEYWORDS = ("baseline", "controller_kwargs", "scenario")
+
+
+def baseline_names() -> list[str]:
+    """The controller names a policy spec accepts (``baselines.CONTROLLERS``)."""
+    from baselines import CONTROLLERS
+
+    return sorted(CONTROLLERS)
 
 
 class ZeroPolicy:
-    """Always zero action (no force): the do-nothing reference."""
+    """Always zero action: no force on ``DPCrane-v0``, the controller alone in
+    ``DPCraneResidual-v0``."""
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         return np.zeros(1, dtype=np.float32), state
 
 
+def _to_float64(module, args):
+    import torch  # loaded with the model already; not at import (the report needs none)
+
+    return tuple(a.double() if isinstance(a, torch.Tensor) and a.is_floating_point() else a
+                 for a in args)  # fmt: skip
+
+
+def float64_policy(policy):
+    """A float64 copy of an SB3 policy network (the saved one is not changed).
+
+    SB3 casts observations to float32 before the network; a forward pre-hook on each
+    module holding parameters casts its inputs back to float64. Row ``i`` of a batch
+    then equals the same observation evaluated alone to about 1e-16 (float32 matrix
+    products differ by about 1e-6 between batch sizes).
+    """
+    double = copy.deepcopy(policy).double()
+    for module in double.modules():
+        if next(module.parameters(recurse=False), None) is not None:
+            module.register_forward_pre_hook(_to_float64)
+    return double
+
+
 class NormalizedModel:
     """An SB3 model with its VecNormalize observation statistics applied
-    (``obs_normalizer``: an :class:`agents.normalization.NormalizationStats`)."""
+    (``obs_normalizer``: an :class:`agents.normalization.NormalizationStats`); it
+    predicts with :func:`float64_policy` of the model's policy."""
 
     def __init__(self, model, obs_normalizer=None):
         self.model = model
         self.obs_normalizer = obs_normalizer
+        self.policy = float64_policy(model.policy)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation)
         if self.obs_normalizer is not None:
             obs = self.obs_normalizer.normalize_obs(obs)
-        return self.model.predict(
+        return self.policy.predict(
             obs, state=state, episode_start=episode_start, deterministic=deterministic
         )
 
@@ -72,24 +131,20 @@ class PolicySpec:
     source: str = ""
     config: dict[str, Any] = field(default_factory=dict)
 
-    def build(self, env):
-        """The policy object for ``env`` (an env made from ``env_id``/``env_kwargs``)."""
-        if self.kind == "zero":
-            return ZeroPolicy()
-        if self.kind == "baseline":
-            from baselines import ControllerPolicy
+    def build(self):
+        """The policy (SB3's ``predict``): the saved model, else :class:`ZeroPolicy` (a
+        baseline's controller runs inside its env)."""
+        if self.kind == "model":
+            return load_model(Path(self.source), self.config)
+        return ZeroPolicy()
 
-            return ControllerPolicy.from_env(env, self.source)
-        return load_model(Path(self.source), self.config)
 
-    def xi_source(self, env, policy):
-        """Callable giving the current sliding variable, if a controller is in the loop."""
-        from .rollout import find_controller
-
-        ctrl = getattr(policy, "controller", None) or find_controller(env)
-        if ctrl is None:
-            return None
-        return lambda: float(np.asarray(ctrl.xi).reshape(-1)[0])
+def batch_predictor(policy) -> Callable[[np.ndarray], np.ndarray] | None:
+    """``obs (N, ...) -> actions (N, ...)`` of ``policy``, deterministic; ``None`` for
+    :class:`ZeroPolicy` (zero actions)."""
+    if isinstance(policy, ZeroPolicy):
+        return None
+    return lambda obs: policy.predict(obs, deterministic=True)[0]
 
 
 def _model_file(path: Path) -> Path:
@@ -158,27 +213,85 @@ def load_model(model_path: Path, config: dict):
     return NormalizedModel(model, normalizer)
 
 
+# Baselines ---------------------------------------------------------------------------
+def _mapping(owner: str, key: str, value) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise ValueError(f"{owner}: {key} must be a mapping of names to values, got {value!r}")
+    return dict(value)
+
+
+def read_baseline_file(path: str | Path, name: str) -> tuple[dict, dict]:
+    """``(controller_kwargs, env_kwargs)`` of baseline ``name`` from a YAML file holding
+    ``{"baseline": name, "controller_kwargs": {...}, "env_kwargs": {...}}``
+    (``baseline`` and ``env_kwargs`` optional; ``baseline``, if given, must be
+    ``name``). Any other key, or env kwargs that would change the policy or the
+    scenario, is a ValueError."""
+    owner = f"baseline file {str(path)!r}"
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise ValueError(f"cannot read {owner}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{owner} is not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{owner} must hold a mapping with keys {list(BASELINE_FILE_KEYS)}")
+    unknown = sorted(set(map(str, data)) - set(BASELINE_FILE_KEYS))
+    if unknown:
+        raise ValueError(f"{owner}: unknown key(s) {unknown}; allowed: {list(BASELINE_FILE_KEYS)}")
+    if "controller_kwargs" not in data:
+        raise ValueError(f"{owner} has no controller_kwargs")
+    if data.get("baseline", name) != name:
+        raise ValueError(f"{owner} is for baseline {data['baseline']!r}, not {name!r}")
+    controller_kwargs = _mapping(owner, "controller_kwargs", data["controller_kwargs"])
+    env_kwargs = _mapping(owner, "env_kwargs", data.get("env_kwargs"))
+    reserved = sorted(set(env_kwargs) & set(_POLICY_KEYWORDS))
+    if reserved:
+        raise ValueError(f"{owner}: env_kwargs may not set {reserved}")
+    return controller_kwargs, env_kwargs
+
+
+def _check_controller_kwargs(name: str, controller_kwargs: dict, source: str) -> None:
+    from baselines import make_controller
+
+    try:
+        make_controller(name, **controller_kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"controller_kwargs of {source!r}: {exc}") from None
+
+
+def _baseline_spec(label: str, text: str) -> PolicySpec | None:
+    """The spec of ``name`` or ``name@file.yml``; ``None`` if ``text`` names no controller."""
+    name, at, path = text.partition("@")
+    if name not in baseline_names():
+        return None
+    controller_kwargs, env_kwargs = read_baseline_file(path, name) if at else ({}, {})
+    _check_controller_kwargs(name, controller_kwargs, text)
+    kwargs = {**env_kwargs, "baseline": name}
+    if controller_kwargs:
+        kwargs["controller_kwargs"] = controller_kwargs
+    default_label = f"{name}@{Path(path).stem}" if at else name
+    return PolicySpec(label or default_label, "baseline", BASELINE_ENV_ID, kwargs, source=text)
+
+
 def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
     """Parse one ``--policies`` entry (see the module docstring)."""
     label, sep, rest = text.partition("=")
     if not sep:
         label, rest = "", text
     name = rest.strip()
-    if name in BASELINE_NAMES:
-        return PolicySpec(
-            label or name,
-            "baseline",
-            BASE_ENV_ID,
-            {"control_period": CONTROLLER_PERIOD},
-            source=name,
-        )
+    baseline = _baseline_spec(label, name)
+    if baseline is not None:
+        return baseline
     if name == "zero":
-        return PolicySpec(label or "zero", "zero", BASE_ENV_ID, source="zero")
+        return PolicySpec(label or "zero", "zero", ZERO_ENV_ID, source="zero")
     path = _model_file(Path(name))
     if not path.is_file():
         raise ValueError(
-            f"unknown policy {text!r}: not one of {[*BASELINE_NAMES, 'zero']} "
-            f"and no saved model at {str(path)!r}"
+            f"unknown policy {text!r}: not one of {[*baseline_names(), 'zero']} "
+            "(optionally name@file.yml) and no saved model at "
+            f"{str(path)!r}"
         )
     config = read_model_config(path)
     env_id = config.get("env_id", default_env)

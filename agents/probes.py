@@ -17,24 +17,15 @@ import numpy as np
 
 from crane_gym.metrics import episode_metrics
 
-from .rollout import SubstepRecorder, run_episode
+from .rollout import run_vector_episodes
 
-__all__ = ["PROBE_METRICS", "ConstantPolicy", "authority_probes"]
+__all__ = ["PROBE_METRICS", "authority_probes"]
 
 PROBE_METRICS = ("mae_position", "mae_payload", "mae_hook", "peak_force")
 
 
-class ConstantPolicy:
-    """The same action every step."""
-
-    def __init__(self, action):
-        self.action = np.asarray(action, dtype=np.float32)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return self.action.copy(), state
-
-
 def _probe_actions(env) -> list[tuple[str, np.ndarray]]:
+    """``(label, constant action)`` of every probe of the scalar ``env``."""
     k = env.action_space.shape[0]
     names = getattr(getattr(env.unwrapped, "tuning", None), "names", None)
     if k == 1:
@@ -47,24 +38,30 @@ def _probe_actions(env) -> list[tuple[str, np.ndarray]]:
     ]
 
 
-def authority_probes(env_id: str, env_kwargs: dict, scenario, seed: int) -> list[dict]:
-    """Metric changes of constant extreme actions relative to the zero action."""
-    env = gym.make(env_id, **{**env_kwargs, "scenario": scenario.name})
-    recorder = SubstepRecorder(env)
-    options = None
-    zero = ConstantPolicy(np.zeros(env.action_space.shape))
-    base = episode_metrics(run_episode(env, zero, recorder, seed, options)[0])
-    rows = []
-    for label, action in _probe_actions(env):
-        traj = run_episode(env, ConstantPolicy(action), recorder, seed, options)[0]
-        m = episode_metrics(traj)
-        rows.append(
-            {
-                "env_id": env_id,
-                "action": label,
-                **{f"zero_{k}": base[k] for k in PROBE_METRICS},
-                **{f"delta_{k}": m[k] - base[k] for k in PROBE_METRICS},
-            }
-        )
-    env.close()
-    return rows
+def authority_probes(
+    env_id: str, env_kwargs: dict, scenario, seed: int, options: dict | None = None
+) -> list[dict]:
+    """Metric changes of constant extreme actions relative to the zero action, all on
+    seed ``seed`` of ``scenario``: one batch of the native vector env, one instance
+    per action."""
+    kwargs = {**env_kwargs, "scenario": scenario}
+    scalar = gym.make(env_id, **kwargs)
+    probes = _probe_actions(scalar)
+    scalar.close()
+    held = np.stack([np.zeros_like(probes[0][1]), *(a for _, a in probes)]).astype(np.float32)
+    env = gym.make_vec(env_id, num_envs=len(held), vectorization_mode="vector_entry_point",
+                       **kwargs)  # fmt: skip
+    try:
+        episodes = run_vector_episodes(env.unwrapped, [seed] * len(held), lambda _: held, options)
+    finally:
+        env.close()
+    base, *others = (episode_metrics(traj) for traj, _, _ in episodes)
+    return [
+        {
+            "env_id": env_id,
+            "action": label,
+            **{f"zero_{k}": base[k] for k in PROBE_METRICS},
+            **{f"delta_{k}": m[k] - base[k] for k in PROBE_METRICS},
+        }
+        for (label, _), m in zip(probes, others)
+    ]

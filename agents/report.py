@@ -8,6 +8,7 @@ from the :class:`~agents.results.BenchmarkResult` and its
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -22,7 +23,7 @@ from crane_gym.metrics import SETTLING_FRACTION, TRACKING_METRICS
 from .atomic import atomic_savefig, atomic_write_text
 from .provenance import SOURCE_MODULES
 from .results import BETTER, WORSE, Analysis, BenchmarkResult, Comparison
-from .scenarios import start_text
+from .scenarios import SCENARIOS, start_text
 from .stats import ALPHA, CONFIDENCE, MIN_PAIRS
 
 __all__ = ["agent_verdicts", "markdown_tables", "write_outputs"]
@@ -75,6 +76,10 @@ def _interval(mean, low, high) -> str:
 
 
 def _json_safe(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _json_safe(dataclasses.asdict(value))  # CraneParams, Scenario, ...
+    if isinstance(value, np.ndarray):
+        return _json_safe(value.tolist())
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, (np.floating,)):
@@ -119,8 +124,17 @@ def metadata(result: BenchmarkResult, command: str) -> dict:
             }
             for s in result.specs
         ],
-        "scenarios": [{"name": s.name, "start": start_text(s)} for s in result.scenarios],
+        "conditions": result.conditions,
+        "scenarios": [_scenario_entry(s) for s in result.scenarios],
     }
+
+
+def _scenario_entry(scenario) -> dict:
+    """Name and start; the whole definition when it is not the registered scenario."""
+    entry = {"name": scenario.name, "start": start_text(scenario)}
+    if SCENARIOS.get(scenario.name) != scenario:
+        entry["definition"] = scenario
+    return entry
 
 
 def _relative(path: str) -> str:
@@ -482,16 +496,34 @@ def provenance_text(result: BenchmarkResult) -> str:
     )
 
 
+def _conditions_lines(result: BenchmarkResult) -> list[str]:
+    """A method line naming the run's conditions, if it has any."""
+    conditions = _json_safe(result.conditions)
+    given = {k: v for k, v in conditions.items() if v}
+    if not given:
+        return []
+    text = "; ".join(f"{k} `{json.dumps(v, sort_keys=True)}`" for k, v in sorted(given.items()))
+    return [
+        f"- Conditions of every policy's env (where its id takes the keyword): {text}. "
+        "`params` is the plant integrated, `nominal_params` the model the controllers know "
+        "(Table 2 unless given)."
+    ]
+
+
 def _method(result: BenchmarkResult, analysis: Analysis) -> list[str]:
     ref = result.reference
     lines = [
         "## Method\n",
-        "- Each policy runs on the env it needs: the baselines on `DPCrane-v0` with "
-        "`control_period=0.001` (one controller update per 1 ms substep), the agents on the "
-        "env they were trained on, with the controller running inside every substep.",
+        "- Each policy runs on the env it needs: a baseline controller inside "
+        "`DPCraneResidual-v0` with a zero residual (it computes the force at every 1 ms "
+        "substep of each 10 ms env step, on the nominal model), the agents on the env they "
+        "were trained on. All episodes of a policy and scenario run as one batch of the "
+        "native vector env (`crane_gym.recording.run_batch`).",
         "- Every record is taken on the same 1 kHz grid: each physics substep's starting "
-        "state and the cart force applied over it (`agents.rollout.SubstepRecorder`). MAE and "
-        "MSE (paper eqs. 48-49) and all other metrics are computed on that grid.",
+        "state and the cart force applied over it (a substep listener, "
+        "`crane_gym.recording`). MAE and MSE (paper eqs. 48-49) and all other metrics are "
+        "computed on that grid.",
+        *_conditions_lines(result),
         "- Scenarios are those of `crane_gym.scenarios`: every policy's env is made with "
         "`scenario=<name>`. Common random numbers: episode k of a scenario uses the same seed "
         "for every policy, hence the same start and the same disturbance draws (and plant, "

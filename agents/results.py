@@ -240,6 +240,8 @@ class BenchmarkResult:
     examples: dict = field(default_factory=dict)  # (policy, scenario) -> downsampled record
     reference: str | None = None
     probes: list[dict] = field(default_factory=list)
+    #: The run's conditions: ``env_kwargs`` given to every policy's env, reset ``options``.
+    conditions: dict = field(default_factory=dict)
     #: Metrics fingerprint and source hashes (:func:`agents.provenance.run_provenance`).
     provenance: dict = field(default_factory=run_provenance)
 

@@ -143,7 +143,7 @@ def test_smoke_train_save_load_predict(tmp_path, algo, env_id):
     assert (out / "vecnormalize.pkl").is_file(), "shipped configs normalize observations"
     spec = load_policy_spec(str(out / "model.zip"))
     env = gym.make(spec.env_id, **spec.env_kwargs)
-    policy = spec.build(env)
+    policy = spec.build()
     with open(out / "vecnormalize.pkl", "rb") as fh:
         saved = pickle.load(fh)
     np.testing.assert_array_equal(policy.obs_normalizer.obs_rms.mean, saved.obs_rms.mean)
@@ -152,7 +152,7 @@ def test_smoke_train_save_load_predict(tmp_path, algo, env_id):
     assert action.shape == env.action_space.shape
     assert env.action_space.contains(action.astype(np.float32))
     expected, _ = policy.model.predict(saved.normalize_obs(obs), deterministic=True)
-    np.testing.assert_array_equal(action, expected)
+    np.testing.assert_allclose(action, expected, rtol=0, atol=1e-5)  # float64 network copy
 
 
 def test_eval_callback_logs_paper_metrics_to_tensorboard(tmp_path):

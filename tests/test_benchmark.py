@@ -18,9 +18,10 @@ from agents.policies import PolicySpec, load_policy_spec
 from agents.provenance import SOURCE_MODULES, metrics_fingerprint
 from agents.report import agent_verdicts, markdown_tables
 from agents.results import METRIC_COLUMNS, PAIRED_METRICS, BenchmarkResult
-from agents.rollout import SubstepRecorder, run_episode
+from agents.rollout import run_vector_episodes
 from agents.scenarios import SCENARIOS, get_scenario
 from agents.stats import MIN_PAIRS
+from crane_gym.recording import EpisodeRecorder
 
 BASELINES = ["nsstc", "mstc", "ismc"]
 SHORT = 0.3  # [s] episodes: 300 substeps at 1 kHz
@@ -56,24 +57,22 @@ def test_cli_outputs_are_byte_identical_across_runs(tmp_path):
 
 
 def test_common_random_numbers_and_one_time_grid():
-    """Every policy gets the same start and the same disturbance draws per seed, and the
-    baseline (1 ms env step) and a 10 ms-step policy are recorded on the same grid."""
+    """Every policy gets the same start and the same disturbance draws per seed, and a
+    baseline (controller at every substep) and a 20 ms-step policy are recorded on the
+    same 1 kHz grid."""
     scenario = get_scenario("random-ic")
     records = {}
     for spec in (
         load_policy_spec("nsstc"),
-        PolicySpec("zero-10ms", "zero", "DPCrane-v0", {}),
+        PolicySpec("zero-20ms", "zero", "DPCrane-v0", {"control_period": 0.02}),
     ):
-        env = gym.make(
-            spec.env_id, episode_duration=SHORT, scenario=scenario.name, **spec.env_kwargs
-        )
-        policy = spec.build(env)
-        recorder = SubstepRecorder(env, spec.xi_source(env, policy))
-        for seed in (7, 8):
-            traj, _, _ = run_episode(env, policy, recorder, seed, None)
+        env = gym.make_vec(spec.env_id, num_envs=2, vectorization_mode="vector_entry_point",
+                           episode_duration=SHORT, scenario=scenario,
+                           **spec.env_kwargs)  # fmt: skip
+        for seed, (traj, _, _) in zip((7, 8), run_vector_episodes(env, [7, 8], None)):
             records[(spec.label, seed)] = traj
     for seed in (7, 8):
-        a, b = records[("nsstc", seed)], records[("zero-10ms", seed)]
+        a, b = records[("nsstc", seed)], records[("zero-20ms", seed)]
         np.testing.assert_array_equal(a.t, b.t)
         assert a.t.size == round(SHORT / 0.001)
         np.testing.assert_array_equal(a.state[0], b.state[0])
@@ -85,10 +84,27 @@ def test_common_random_numbers_and_one_time_grid():
     )
 
 
+def test_baselines_run_inside_the_residual_env_with_a_zero_residual():
+    spec = load_policy_spec("ismc")
+    assert (spec.env_id, spec.env_kwargs) == ("DPCraneResidual-v0", {"baseline": "ismc"})
+    result = run_benchmark([spec], ["paper-nonzero"], episodes=1, duration=SHORT, progress=False)
+    env = gym.make("DPCraneResidual-v0", baseline="ismc", scenario="paper-nonzero",
+                   episode_duration=SHORT)  # fmt: skip
+    recorder = EpisodeRecorder(env.unwrapped)
+    env.reset(seed=result.seeds[0])
+    done = False
+    while not done:
+        *_, terminated, truncated, info = env.step(np.zeros(1, dtype=np.float32))
+        done = terminated or truncated
+    peak = np.abs(recorder.forces).max()
+    assert result.rows[0]["peak_force"] == pytest.approx(peak, rel=1e-12)
+    assert info["controller"]["residual_force"] == 0.0
+
+
 def test_recorder_sees_every_substep_of_a_controller_in_the_loop():
     """A 10 ms step that changes the input every 1 ms is recorded at 1 kHz."""
     env = gym.make("DPCrane-v0", episode_duration=0.02)
-    recorder = SubstepRecorder(env)
+    recorder = EpisodeRecorder(env.unwrapped)
     env.reset(seed=0)
     env.unwrapped.step_with(lambda state, t: 100.0 * t)
     assert recorder.t == pytest.approx([0.001 * k for k in range(10)])
@@ -172,7 +188,7 @@ def test_model_without_config_needs_model_env(tmp_path, capsys):
 def test_recording_does_not_change_the_rollout(env_id):
     def rollout(record):
         env = gym.make(env_id, episode_duration=0.1)
-        recorder = SubstepRecorder(env) if record else None
+        recorder = EpisodeRecorder(env.unwrapped) if record else None
         env.reset(seed=4, options={"initial_state": [0.2, 0.1, 0.05, 0, -0.05, 0], "target": 1.0})
         for k in range(10):
             obs, reward, *_, info = env.step(np.array([0.3 * (-1) ** k], dtype=np.float32))
@@ -239,7 +255,7 @@ def test_small_benchmark_run_prints_no_marks(tmp_path):
 
 def test_default_run_has_enough_pairs():
     assert DEFAULT_EPISODES >= MIN_PAIRS
-    assert PRESETS["results"]["episodes"] >= 20
+    assert PRESETS["results"]["episodes"] >= 100
 
 
 def test_report_states_the_holm_family_and_its_size():

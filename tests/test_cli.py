@@ -113,7 +113,7 @@ def test_ctrl_c_saves_model_statistics_and_config_and_exits_130(tmp_path):
     with open(out / "vecnormalize.pkl", "rb") as fh:
         saved = pickle.load(fh)
     assert load_stats(out / "vecnormalize.npz").obs_rms.count == saved.obs_rms.count > 1
-    policy = load_policy_spec(str(out)).build(gym.make("DPCrane-v0"))
+    policy = load_policy_spec(str(out)).build()
     assert policy.obs_normalizer is not None
 
 
