@@ -105,12 +105,14 @@ PRESETS = {
 
 
 def _downsample(traj) -> dict:
+    """Every :data:`PLOT_STRIDE`-th sample, copied: a view would keep the whole batch's
+    record alive."""
     s = slice(None, None, PLOT_STRIDE)
     return {
-        "t": traj.t[s],
-        "state": traj.state[s],
-        "force": traj.force[s],
-        "xi": None if traj.xi is None else traj.xi[s],
+        "t": traj.t[s].copy(),
+        "state": traj.state[s].copy(),
+        "force": traj.force[s].copy(),
+        "xi": None if traj.xi is None else traj.xi[s].copy(),
         "target": traj.target,
     }
 

@@ -333,3 +333,21 @@ def test_report_says_when_the_family_is_too_large_for_its_pairs():
     assert analysis.family_size == 40
     assert all(c.p_holm >= 0.05 for c in analysis.comparisons)
     assert "so with 40 tests not even a policy" in markdown_tables(result, analysis)
+
+
+def test_demo_default_has_pairs_enough_for_holm_over_its_family():
+    """With n pairs no Wilcoxon test gives p below 2/2^n; times the demo's family size
+    (2 scenarios x 4 policies against nsstc x every paired test) it must stay below
+    ALPHA, else the demo could never show a mark."""
+    from importlib.util import module_from_spec, spec_from_file_location
+
+    from agents.stats import ALPHA
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "demo.py"
+    loader = spec_from_file_location("demo", path)
+    demo = module_from_spec(loader)
+    loader.loader.exec_module(demo)
+    family = 2 * 4 * (len(PAIRED_METRICS) + 1)
+    assert demo.DEFAULT_EPISODES >= MIN_PAIRS
+    assert family * 2 / 2**demo.DEFAULT_EPISODES < ALPHA
+    assert family * 2 / 2**MIN_PAIRS > ALPHA, "MIN_PAIRS alone would not do"

@@ -87,6 +87,14 @@ def test_batches_split_evenly_and_give_the_same_episodes(monkeypatch):
     assert split.rows == whole.rows
 
 
+def test_plot_examples_do_not_keep_the_batch_record_alive():
+    result = run_benchmark(_specs(["nsstc"]), ["paper-zero"], episodes=3, duration=0.2,
+                           progress=False)  # fmt: skip
+    example = result.examples[("nsstc", "paper-zero")]
+    for key in ("t", "state", "force", "xi"):
+        assert example[key].base is None, f"{key} is a view into the (N, T) record"
+
+
 def test_model_actions_do_not_depend_on_the_batch():
     """float32 matrix products round differently for one row and for many; the
     benchmark evaluates the policy network in float64, where they agree."""

@@ -3,6 +3,7 @@
     python -m benchmarks.throughput                 # full run (minutes), writes docs/PERFORMANCE.md
     python -m benchmarks.throughput --quick         # tiny sizes: checks the script, not the speed
     python -m benchmarks.throughput --against REV   # headline rows of REV vs the working tree
+    python -m benchmarks.throughput --benchmark-only  # the benchmark's episodes/s (~1 min)
 
 Rates are physics substeps per second (1 ms RK4 substeps; an env step is 10 of
 them) on one process and one thread. Each rate is the best of a few interleaved rounds,
@@ -15,6 +16,9 @@ NSSTC at N=1024 substeps/s, their ratio) of the git revision REV and of the work
 tree, each side in its own process from its own tree, interleaved round by round, and
 writes the "Before/after" section of the page (the rest of the page is kept; a full
 run in turn keeps that section).
+
+``--benchmark-only`` times only the benchmark rows (``agents.benchmark`` episodes/s,
+vector path against scalar path) and prints them; it writes no page.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from . import against, report
-from .collect import QUICK, Sizes, run
+from .collect import QUICK, Sizes, measure_benchmark, run
 from .naive import naive_agreement
 
 DEFAULT_OUTPUT = Path(__file__).resolve().parents[2] / "docs" / "PERFORMANCE.md"
@@ -49,6 +53,11 @@ def parse(argv) -> argparse.Namespace:
     )
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO rows")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory check")
+    parser.add_argument(
+        "--benchmark-only",
+        action="store_true",
+        help="time only the benchmark rows (vector vs scalar episodes/s) and print them",
+    )
     parser.add_argument(
         "--against",
         metavar="REV",
@@ -93,14 +102,18 @@ def write(output: Path, text: str) -> None:
 
 def full_run(args, sizes: Sizes, output: Path | None) -> None:
     load_start = load_average()
-    rows, kernels, memory = run(sizes, with_ppo=not args.no_ppo, with_memory=not args.no_memory)
-    checks = report.ratios(rows)
+    rows, kernels, memory, rates = run(
+        sizes, with_ppo=not args.no_ppo, with_memory=not args.no_memory
+    )
+    checks = report.ratios(rows) + report.benchmark_ratios(rates)
     report.print_table(rows, checks, kernels, memory)
+    report.print_benchmark(rates)
     meta = run_meta(args.quick, sizes.rounds, load_start)
     meta["naive_agreement"] = naive_agreement()
     if output is not None:
         kept = report.split_section(output.read_text())[1] if output.exists() else ""
-        text = report.render_markdown(rows, kernels, memory, checks, meta)
+        benchmark = (rates, sizes.benchmark_duration)
+        text = report.render_markdown(rows, kernels, memory, checks, meta, benchmark)
         write(output, report.merge_section(text, kept))
 
 
@@ -120,7 +133,9 @@ def main(argv=None) -> int:
     args = parse(argv)
     sizes = QUICK if args.quick else Sizes()
     output = args.output if args.output is not None else (None if args.quick else DEFAULT_OUTPUT)
-    if args.against is not None:
+    if args.benchmark_only:
+        report.print_benchmark(measure_benchmark(sizes))
+    elif args.against is not None:
         try:
             side_by_side(args, sizes, output)
         except (ValueError, RuntimeError) as exc:  # a bad revision, a child that failed

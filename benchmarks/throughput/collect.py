@@ -1,8 +1,10 @@
 """The timings of docs/PERFORMANCE.md, as data: the naive reference, the scalar and
 vector envs (with and without the in-loop NSSTC controller, N = 1 to 1024) in
 interleaved rounds, SB3 PPO end to end (DummyVecEnv against the native adapter), the
-traced kernels against the generic physics code, and a million-instance-step memory
-check. :func:`run` returns ``(rows, kernels, memory)``; nothing here formats text."""
+traced kernels against the generic physics code, a million-instance-step memory
+check, and the benchmark itself (``agents.benchmark``: episodes/s of its vector and
+scalar paths). :func:`run` returns ``(rows, kernels, memory, episode_rates)``;
+nothing here formats text."""
 
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from agents import ZOO_DIR
 from crane_gym import TABLE2, physics, straight_line
 from crane_gym.disturbances import PaperMatchedDisturbance
 
@@ -50,6 +53,12 @@ class Sizes:
     ppo_iterations: int = 3
     memory_steps: int = 1000  # x 1024 instances = 1.02 M instance-steps
     memory_envs: int = 1024
+    # The benchmark rows: episodes of the vector path (one batch, as the results preset)
+    # and of the scalar path, in interleaved rounds; None: full-length episodes.
+    benchmark_vector_episodes: int = 100
+    benchmark_scalar_episodes: int = 2
+    benchmark_rounds: int = 2
+    benchmark_duration: float | None = None
 
 
 QUICK = Sizes(
@@ -60,6 +69,10 @@ QUICK = Sizes(
     ppo_iterations=1,
     memory_steps=20,
     memory_envs=16,
+    benchmark_vector_episodes=4,
+    benchmark_scalar_episodes=1,
+    benchmark_rounds=1,
+    benchmark_duration=0.2,
 )
 
 
@@ -247,14 +260,72 @@ def measure_memory(sizes: Sizes) -> dict[str, float]:
     }
 
 
+# The benchmark itself ------------------------------------------------------------------------
+#: ``(row label, policy spec)`` of the benchmark rows: a paper controller and a shipped agent.
+BENCHMARK_POLICIES = (
+    ("NSSTC (paper controller)", "nsstc"),
+    ("shipped residual agent", str(ZOO_DIR / "DPCraneResidual-v0")),
+)
+#: The scenario of the benchmark rows (one of the results preset's).
+BENCHMARK_SCENARIO = "paper-zero"
+BENCHMARK_PATHS = ("vector", "scalar")
+
+
+@dataclass
+class EpisodeRate:
+    """Episodes/s of ``agents.benchmark.run_plan`` on one path (policy loading and the
+    metrics included)."""
+
+    policy: str
+    path: str  # "vector" (one batch) or "scalar" (one episode at a time)
+    episodes: int
+    episodes_per_s: float
+
+
+def _benchmark_plan(policy: str, path: str, sizes: Sizes):
+    from agents.benchmark import plan_benchmark
+    from agents.policies import load_policy_spec
+
+    vector = path == "vector"
+    episodes = sizes.benchmark_vector_episodes if vector else sizes.benchmark_scalar_episodes
+    return plan_benchmark([load_policy_spec(policy)], [BENCHMARK_SCENARIO], episodes,
+                          duration=sizes.benchmark_duration, scalar=not vector)  # fmt: skip
+
+
+def measure_benchmark(sizes: Sizes) -> list[EpisodeRate]:
+    """Episodes/s of the benchmark's vector and scalar paths for each of
+    :data:`BENCHMARK_POLICIES`, in interleaved rounds (best kept), one torch thread as
+    ``agents.benchmark`` uses by default."""
+    import torch
+
+    from agents.benchmark import run_plan
+
+    torch.set_num_threads(1)
+    plans = {
+        (label, path): _benchmark_plan(policy, path, sizes)
+        for label, policy in BENCHMARK_POLICIES
+        for path in BENCHMARK_PATHS
+    }
+    for plan in plans.values():
+        plan.specs[0].build()  # warm-up: first imports (torch, SB3) and file caches
+    best = dict.fromkeys(plans, 0.0)
+    for _ in tqdm(range(sizes.benchmark_rounds), desc="benchmark rounds", unit="round"):
+        for key, plan in plans.items():
+            start = time.perf_counter()
+            run_plan(plan, progress=False)
+            best[key] = max(best[key], len(plan.seeds) / (time.perf_counter() - start))
+    return [EpisodeRate(label, path, len(plans[label, path].seeds), best[label, path])
+            for label, path in plans]  # fmt: skip
+
+
 # The run --------------------------------------------------------------------------------------
 def run(sizes: Sizes, with_ppo: bool = True, with_memory: bool = True):
-    """All timings of one run: the simulator rows, then PPO end to end, the kernels and
-    the memory check."""
+    """All timings of one run: the simulator rows, then PPO end to end, the kernels,
+    the memory check and the benchmark rows."""
     rows = measure_simulators(sizes)
     if with_ppo:
         for use_adapter, name in ((False, PPO_DUMMY), (True, PPO_ADAPTER)):
             rows.append(Row(name, measure_ppo(use_adapter, sizes), "end to end"))
     kernels = measure_kernels(sizes, VECTOR_SIZES[-1])
     memory = measure_memory(sizes) if with_memory else None
-    return rows, kernels, memory
+    return rows, kernels, memory, measure_benchmark(sizes)

@@ -12,12 +12,14 @@ import crane_gym
 
 from .against import Comparison, Revision
 from .collect import (
+    BENCHMARK_SCENARIO,
     NAIVE,
     PPO_ADAPTER,
     PPO_DUMMY,
     SCALAR,
     SCALAR_NSSTC,
     VECTOR_SIZES,
+    EpisodeRate,
     KernelCost,
     Row,
     vector_name,
@@ -30,6 +32,8 @@ TARGET_VECTOR_NSSTC_RATE = 1e6
 TARGET_VS_NAIVE = 100.0
 TARGET_VS_SCALAR = 20.0
 TARGET_SCALAR_STEPS = 5000.0
+#: The benchmark's vector path against its scalar path, episodes/s, per policy.
+TARGET_BENCHMARK_VECTOR_VS_SCALAR = 30.0
 BEFORE_AFTER = "## Before/after"
 
 
@@ -55,6 +59,36 @@ def ratios(rows: list[Row]) -> list[tuple[str, float, float | None]]:
     if PPO_ADAPTER in by and PPO_DUMMY in by:
         out.append(("PPO training: adapter / DummyVecEnv", by[PPO_ADAPTER] / by[PPO_DUMMY], None))
     return out
+
+
+def benchmark_ratios(rates: list[EpisodeRate]) -> list[tuple[str, float, float | None]]:
+    """(description, vector / scalar episodes/s, target) for each benchmark policy."""
+    by = {(r.policy, r.path): r.episodes_per_s for r in rates}
+    policies = dict.fromkeys(r.policy for r in rates)
+    return [
+        (f"benchmark, {p}: vector / scalar episodes/s", by[p, "vector"] / by[p, "scalar"],
+         TARGET_BENCHMARK_VECTOR_VS_SCALAR)
+        for p in policies
+    ]  # fmt: skip
+
+
+def benchmark_section(rates: list[EpisodeRate], duration: float | None) -> list[str]:
+    """The "Benchmark" section: episodes/s of ``agents.benchmark`` on both paths."""
+    length = "full-length (10 s)" if duration is None else f"{duration:g} s"
+    lines = [
+        "## The benchmark itself",
+        "",
+        f"`agents.benchmark` on `{BENCHMARK_SCENARIO}` with {length} episodes, timed end to "
+        "end by `run_plan` (policy loading, the 1 kHz record and the metrics included): the "
+        "vector path runs all episodes of a policy as one batch of the native vector env, "
+        "the scalar path (`--scalar`) one episode at a time; both give the same metrics. "
+        "Each row is the best of the interleaved rounds.",
+        "",
+        "| policy | path | episodes | episodes/s |",
+        "|---|---|---:|---:|",
+    ]
+    lines += [f"| {r.policy} | {r.path} | {r.episodes} | {r.episodes_per_s:.2f} |" for r in rates]
+    return lines
 
 
 def where_time_goes(rows: list[Row], kernels: list[KernelCost]) -> list[str]:
@@ -124,7 +158,8 @@ def targets_table(checks) -> list[str]:
     return lines
 
 
-def render_markdown(rows, kernels, memory, checks, meta) -> str:
+def render_markdown(rows, kernels, memory, checks, meta, benchmark=None) -> str:
+    """The page; ``benchmark`` is ``(episode rates, episode duration)`` or ``None``."""
     lines = [
         "# Performance",
         "",
@@ -157,6 +192,8 @@ def render_markdown(rows, kernels, memory, checks, meta) -> str:
     ]
     if memory is not None:
         lines += ["", *memory_section(memory)]
+    if benchmark is not None:
+        lines += ["", *benchmark_section(*benchmark)]
     return "\n".join(lines) + "\n"
 
 
@@ -255,6 +292,15 @@ def merge_section(text: str, section: str) -> str:
     """``text`` with its Before/after section replaced by ``section`` (appended if none)."""
     rest, _ = split_section(text)
     return rest + ("\n" + section if section else "")
+
+
+def print_benchmark(rates: list[EpisodeRate]) -> None:
+    print(f"\n{'benchmark policy':<28} {'path':<7} {'episodes':>8} {'episodes/s':>11}")
+    for r in rates:
+        print(f"{r.policy:<28} {r.path:<7} {r.episodes:>8} {r.episodes_per_s:>11.2f}")
+    for name, value, target in benchmark_ratios(rates):
+        verdict = "met" if value >= target else "NOT met"
+        print(f"  {name:<62} {value:,.2f} (target {target:g}: {verdict})")
 
 
 def print_table(rows, checks, kernels, memory) -> None:
