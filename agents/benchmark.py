@@ -15,7 +15,8 @@ instance's generator (and the streams spawned from it) seeded by ``reset(seed=..
 (:mod:`agents.scenarios`). All episodes of a (policy, scenario) run as one batch of
 the env's native vector env (at most :data:`MAX_BATCH` at once), which equals that
 many scalar envs; ``scalar=True`` (``--scalar``) runs them one at a time on scalar
-envs instead, with the same per-episode metrics (``tests/test_vector_benchmark.py``).
+envs instead, with the same per-episode metrics to rounding
+(``tests/test_vector_benchmark.py``).
 Each policy runs on the env it needs (a baseline inside ``DPCraneResidual-v0`` with
 a zero residual, an agent on the env it was trained on) and every record is taken
 at the 1 kHz physics substep grid (:mod:`agents.rollout`), so all metrics compare
@@ -434,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scalar",
         action="store_true",
         help="run the episodes one at a time on scalar envs (the reference the default "
-        "batched vector path equals to 1e-9; much slower)",
+        "batched vector path equals to rounding; much slower)",
     )
     p.add_argument(
         "--torch-threads",

@@ -35,14 +35,17 @@ def _vector_env(env_id, num_envs, **kwargs):
                         **kwargs)  # fmt: skip
 
 
-def _assert_same_rows(vector, scalar):
+def _assert_same_rows(vector, scalar, model_rtol=1e-9):
+    """Equal rows; ``model_rtol`` for the models' rows (see the full-episode test)."""
+    models = {spec.label for spec in vector.specs if spec.kind == "model"}
     assert len(vector.rows) == len(scalar.rows) > 0
     for v, s in zip(vector.rows, scalar.rows):
+        rtol = model_rtol if v["policy"] in models else 1e-9
         assert (v["policy"], v["scenario"], v["seed"]) == (s["policy"], s["scenario"], s["seed"])
         for key in ("terminated", "termination_reason"):
             assert v[key] == s[key]
         for key in ("return", "duration", *METRIC_COLUMNS):
-            np.testing.assert_allclose(v[key], s[key], rtol=1e-9, atol=1e-12, err_msg=key)
+            np.testing.assert_allclose(v[key], s[key], rtol=rtol, atol=1e-12, err_msg=key)
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
@@ -70,10 +73,15 @@ def test_vector_path_equals_scalar_path_through_terminations():
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 def test_vector_path_equals_scalar_path_over_full_episodes(scenario):
+    """Over full 10 s episodes the controllers and zero force still agree to 1e-9. A
+    model sees float32 observations: the two paths' states differ by about 1e-15, and
+    where that difference straddles a float32 rounding step an observation differs by
+    one float32 ulp (6e-8 relative), which moves the metrics by up to about 1e-8
+    (measured: 4e-9 on s-curve, seed 1000001, for the residual agent)."""
     specs = _specs(["nsstc", "mstc", "ismc", "zero", ZOO_RESIDUAL, ZOO_TUNING])
     vector = run_benchmark(specs, [scenario], episodes=2, progress=False)
     scalar = run_benchmark(specs, [scenario], episodes=2, progress=False, scalar=True)
-    _assert_same_rows(vector, scalar)
+    _assert_same_rows(vector, scalar, model_rtol=1e-7)
 
 
 def test_batches_split_evenly_and_give_the_same_episodes(monkeypatch):
@@ -195,6 +203,19 @@ def test_cli_conditions_reach_the_envs_and_the_metadata(tmp_path):
         explicit, [row["seed"]], None, {"target": 1.2, "initial_state": [0.1, 0, 0, 0, 0, 0]}
     )
     assert row["mae_position"] == pytest.approx(episode_metrics(traj)["mae_position"], rel=1e-12)
+
+
+def test_scalar_flag_runs_the_scalar_path_with_the_same_metrics(tmp_path):
+    rows = {}
+    for flag in ([], ["--scalar"]):
+        out = tmp_path / (flag[0][2:] if flag else "vector")
+        argv = ["--policies", "nsstc", ZOO_RESIDUAL, "--scenarios", "random-ic", "--episodes",
+                "2", "--duration", "0.3", "--out", str(out), "--no-plots",
+                "--no-progress-bar"]  # fmt: skip
+        assert benchmark_main([*argv, *flag]) == 0
+        rows[bool(flag)] = json.loads((out / "results_episodes.json").read_text())["episodes"]
+    for v, s in zip(rows[False], rows[True], strict=True):
+        assert v["mae_payload"] == pytest.approx(s["mae_payload"], rel=1e-9)
 
 
 @pytest.mark.parametrize(
