@@ -46,6 +46,7 @@ import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
 from tqdm.auto import tqdm
 
+import baselines
 import crane_gym
 from crane_gym.config import CraneConfig
 from crane_gym.params import TABLE2, CraneParams
@@ -76,6 +77,8 @@ __all__ = [
 DEFAULT_EPISODES = 2 * MIN_PAIRS
 #: Most episodes in one vector env: its 1 kHz record holds about 1 MB per 10 s episode.
 MAX_BATCH = 128
+#: NSSTC-ISM on the LQR-designed surface, as a baseline file.
+DESIGNED_PRESET = Path(baselines.__file__).resolve().parent / "presets" / "nsstc_designed.yml"
 #: Plot samples: every 10th substep (10 ms) is plenty for time responses.
 PLOT_STRIDE = 10
 #: Env keywords that are not conditions: they choose the policy or the scenario.
@@ -85,23 +88,40 @@ NOT_CONDITIONS = {
     "controller_kwargs": "a baseline file, name@file.yml",
 }
 
+#: The yardsticks and the shipped agents, in every results page.
+RESULTS_POLICIES = [
+    "nsstc",
+    "mstc",
+    "ismc",
+    f"nsstc-designed=nsstc@{DESIGNED_PRESET}",
+    "lqr",
+    "lqi",
+    "pd",
+    "zvd",
+    "zero",
+    f"residual={ZOO_DIR / 'DPCraneResidual-v0'}",
+    f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
+]
+
 PRESETS = {
     "results": {
-        "policies": [
-            "nsstc",
-            "mstc",
-            "ismc",
-            "zero",
-            f"residual={ZOO_DIR / 'DPCraneResidual-v0'}",
-            f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
-        ],
+        "policies": RESULTS_POLICIES,
         "scenarios": ["paper-zero", "paper-nonzero", "random-ic", "mismatch"],
         "episodes": 100,
         "out": "docs/figures",
         "report": "docs/RESULTS.md",
         "probes": True,
         "notes": str(ZOO_DIR / "NOTES.md"),
-    }
+    },
+    "scenarios": {
+        "policies": RESULTS_POLICIES,
+        "scenarios": ["mismatch", "wind", "noisy", "s-curve"],
+        "episodes": 100,
+        "out": "docs/figures",
+        "prefix": "scenarios_",
+        "report": "docs/RESULTS_SCENARIOS.md",
+        "probes": False,
+    },
 }
 
 
@@ -461,8 +481,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--prefix",
-        default="results_",
-        help="file name prefix of the outputs; they must stay inside --out",
+        default=None,
+        help="file name prefix of the outputs (default: the preset's, else results_); "
+        "they must stay inside --out",
     )
     p.add_argument(
         "--report",
@@ -556,13 +577,14 @@ def _conditions(args) -> tuple[dict, dict]:
 
 def _resolve_args(args, parser):
     preset = PRESETS.get(args.preset, {})
-    for key in ("policies", "scenarios", "episodes", "out", "report", "probes", "notes"):
+    for key in ("policies", "scenarios", "episodes", "out", "prefix", "report", "probes", "notes"):
         if getattr(args, key) is None and key in preset:
             setattr(args, key, preset[key])
     args.policies = args.policies or list(DEFAULT_POLICIES)
     args.scenarios = args.scenarios or list(DEFAULT_SCENARIOS)
     args.episodes = DEFAULT_EPISODES if args.episodes is None else args.episodes
     args.out = args.out or DEFAULT_OUT
+    args.prefix = "results_" if args.prefix is None else args.prefix
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
     if args.duration is not None and not args.duration > 0:
