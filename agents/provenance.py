@@ -126,6 +126,9 @@ def golden_metric_values() -> dict[str, str]:
         # the helpers with other arguments than episode_metrics passes
         e = traj.position_error
         out[f"{name}/settling_time_band_0.1"] = _text(metrics.settling_time(traj.t, e, 0.1))
+        out[f"{name}/residual_mean_window_0.5"] = _text(
+            metrics.residual_mean(traj.t, traj.state[:, 0], window=0.5)
+        )
         out[f"{name}/residual_peak_window_0.5"] = _text(
             metrics.residual_peak(traj.t, traj.state[:, 2], window=0.5)
         )

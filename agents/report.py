@@ -39,6 +39,7 @@ TABLE_METRICS = (
     ("peak_force", "peak F", "N"),
     ("force_total_variation", "TV(F)", "N"),
     ("residual_payload", "resid. θp", "rad"),
+    ("late_position_error", "late abs(x-x_d)", "m"),
 )
 #: Metrics of the verdicts.
 HEADLINE = (

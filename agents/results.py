@@ -62,6 +62,7 @@ METRIC_COLUMNS = (
     "peak_force",
     "force_total_variation",
     "final_position_error",
+    "late_position_error",
     "success",
 )
 #: Metrics compared pairwise against the reference by the Wilcoxon test (lower is better).

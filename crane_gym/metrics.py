@@ -8,6 +8,8 @@ result, so compare policies at the same rate). Definitions:
   ``0.02 * max(|x_d - x(0)|, 0.05 m)``; ``inf`` if the run never settles.
 * Peak sway: ``max |theta|``; residual sway: ``max |theta|`` over the final
   ``residual_window`` seconds (2 s by default).
+* Late position error: ``mean |x - x_d|`` over the same final window (how well a
+  controller holds the load once it has arrived; added in version 2).
 * Peak force: ``max |F_c|``; chattering: the total variation ``sum |F_{k+1} - F_k|``.
 * Success: not terminated, settled, and residual payload sway below 0.02 rad.
 
@@ -29,12 +31,13 @@ __all__ = [
     "episode_metrics",
     "mae",
     "mse",
+    "residual_mean",
     "residual_peak",
     "settling_time",
     "total_variation",
 ]
 
-METRICS_VERSION = "1"
+METRICS_VERSION = "2"
 #: The tracking criteria of eqs. (48)-(49): MAE and MSE of position error and both sways.
 TRACKING_METRICS = (
     "mae_position",
@@ -91,6 +94,12 @@ def residual_peak(t, s, window: float = RESIDUAL_WINDOW) -> float:
     return float(np.max(np.abs(a[t >= t[-1] - window])))
 
 
+def residual_mean(t, s, window: float = RESIDUAL_WINDOW) -> float:
+    """``mean |s|`` over the last ``window`` seconds of the record."""
+    t, a = _signal(t), _signal(s)
+    return float(np.mean(np.abs(a[t >= t[-1] - window])))
+
+
 @dataclass
 class Trajectory:
     """One episode's record on a uniform grid. ``xi`` is optional (controllers only)."""
@@ -140,6 +149,7 @@ def episode_metrics(traj: Trajectory) -> dict[str, float]:
         peak_force=float(np.max(np.abs(traj.force))),
         force_total_variation=total_variation(traj.force),
         final_position_error=float(abs(e[-1])),
+        late_position_error=residual_mean(traj.t, e),
     )
     out["success"] = float(
         (not traj.terminated)
