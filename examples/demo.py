@@ -1,12 +1,12 @@
-"""The README's demo: the paper's controllers against the shipped agents.
+"""The README's demo: the paper's controllers, the classical yardsticks and the shipped agents.
 
     python examples/demo.py                  # about a minute on 2 cores
     python examples/demo.py --episodes 100   # tighter confidence intervals
 
 Runs ``agents.benchmark`` on the paper's two cases (zero initial state and
 ``X0 = [1.5, 0.4, 0.1, 0, 0.1, 0.1]``, 1 m target, perturbed plant) with common
-random numbers: ISMC, MSTC-ISM, NSSTC-ISM and every trained agent found in
-``agents/zoo/``, all episodes of a policy and scenario in one batch of the native
+random numbers: ISMC, MSTC-ISM, NSSTC-ISM (Table 3's surface and the designed one),
+LQR, LQI, PD, ZVD and every trained agent found in ``agents/zoo/``, all episodes of a policy and scenario in one batch of the native
 vector env. It prints the metrics tables (means with 95 % confidence intervals,
 paired differences against NSSTC-ISM, Holm-corrected marks) and writes CSV/JSON
 and plots to ``demo_output/``. The default :data:`DEFAULT_EPISODES` seeds are enough
@@ -21,6 +21,7 @@ import argparse
 import os
 from pathlib import Path
 
+from agents.benchmark import DESIGNED_PRESET
 from agents.benchmark import main as benchmark_main
 from agents.stats import MIN_PAIRS
 
@@ -45,7 +46,9 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=Path("demo_output"))
     args = parser.parse_args(argv)
     os.environ.setdefault("MPLBACKEND", "Agg")
-    policies = ["nsstc", "mstc", "ismc", *shipped_agents()]
+    yardsticks = ["nsstc", "mstc", "ismc", f"nsstc-designed=nsstc@{DESIGNED_PRESET}",
+                  "lqr", "lqi", "pd", "zvd"]  # fmt: skip
+    policies = [*yardsticks, *shipped_agents()]
     benchmark_main([
         "--policies", *policies,
         "--scenarios", "paper-zero", "paper-nonzero",
