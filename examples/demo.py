@@ -9,10 +9,10 @@ random numbers: ISMC, MSTC-ISM, NSSTC-ISM (Table 3's surface and the designed on
 LQR, LQI, PD, ZVD and every trained agent found in ``agents/zoo/``, all episodes of
 a policy and scenario in one batch of the native vector env. It prints the metrics
 tables (means with 95 % confidence intervals, paired differences against NSSTC-ISM,
-Holm-corrected marks) and writes CSV/JSON and plots to ``demo_output/``. The default :data:`DEFAULT_EPISODES` seeds are enough
-pairs for a consistent difference to stay significant after the Holm correction
-over all the demo's paired tests (with n pairs no test gives p below 2/2^n);
-``time python examples/demo.py`` measures the run.
+Holm-corrected marks) and writes CSV/JSON and plots to ``demo_output/``. The default
+:data:`DEFAULT_EPISODES` seeds are enough pairs for a consistent difference to stay
+significant after the Holm correction over all the demo's paired tests (with n
+pairs no test gives p below 2/2^n); ``time python examples/demo.py`` measures the run.
 """
 
 from __future__ import annotations
