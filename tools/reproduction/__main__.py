@@ -2,6 +2,7 @@
 
     python -m tools.reproduction            # writes docs/REPRODUCTION.md + docs/figures/
     python -m tools.reproduction --quick    # short smoke run into /tmp (not for the docs)
+    python -m tools.reproduction --workers 1  # every run in this process
 
 Every number in docs/REPRODUCTION.md comes from this command. It runs:
 
@@ -12,7 +13,13 @@ Every number in docs/REPRODUCTION.md comes from this command. It runs:
 3. the same on further seeds with the batched simulator (``baselines.simulate``),
    to tell how robust each claim is to the random unmatched disturbance;
 4. a theta x gamma sweep of NSSTC;
-5. the literal ``formulation="paper"`` reading, with and without the actuator limit.
+5. the literal ``formulation="paper"`` reading, with and without the actuator limit;
+6. the classical baselines (LQR, LQI, PD, ZVD) and the paper's three on the designed
+   surface (``surface="designed"``), batched on seeds 0-8, with the paper's
+   disturbances and without the unmatched one, and NSSTC with its lambdas scaled.
+
+The runs are independent jobs, spread over ``--workers`` processes; the numbers do
+not depend on how many.
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ from .report import render
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 QUICK_DIR = Path("/tmp/crane_repro_quick")
+#: One worker per core of the machine the docs are generated on (two).
+DEFAULT_WORKERS = 2
 
 
 @contextmanager
@@ -51,7 +60,16 @@ def parse(argv) -> argparse.Namespace:
     p.add_argument(
         "--out-dir", type=Path, default=None, help=f"default: docs/ (--quick: {QUICK_DIR})"
     )
-    return p.parse_args(argv)
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        help=f"worker processes for the runs (default {DEFAULT_WORKERS}; 1: no pool)",
+    )
+    args = p.parse_args(argv)
+    if args.workers < 1:
+        p.error(f"--workers must be >= 1, got {args.workers}")
+    return args
 
 
 def main(argv=None) -> int:
@@ -60,7 +78,7 @@ def main(argv=None) -> int:
     out_dir = args.out_dir or (QUICK_DIR if args.quick else DOCS)
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    data = collect(settings, progress=bar)
+    data = collect(settings, progress=bar, workers=args.workers)
     data.runtime = time.perf_counter() - start
     draw_all(data, out_dir / "figures")
     (out_dir / "REPRODUCTION.md").write_text(render(data))

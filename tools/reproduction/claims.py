@@ -2,7 +2,9 @@
 in about 4 s / 7 s, ISMC chatters while the others don't, NSSTC needs less effort,
 suppresses the sliding-variable overshoot and has the lowest MAE/MSE) is a boolean on
 one set of metrics (:func:`claim_checks`), and :func:`paper_claims` turns the results
-into rows claim -> measured -> holds, with the count of other seeds on which it holds.
+into rows claim -> measured -> holds, with the count of other seeds on which it holds;
+:func:`surface_claims` does the same for any other results of the three controllers
+(the designed surface).
 The thresholds that read the paper's words are the module constants below."""
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ class Claim:
     measured: tuple[Measured, ...]
     holds: bool  # on seed 0
     seed_hits: int | None  # on how many other seeds it holds; None: not counted
+    check: str | None = None  # its key in claim_checks (None: not one of them)
 
 
 def about(value: float, claimed: float) -> bool:
@@ -74,27 +77,29 @@ def claim_checks(res: dict) -> dict[str, bool]:
     return out
 
 
-def seed_hits(data: Results) -> dict[str, int]:
-    """On how many of the other seeds each check holds."""
-    per_seed = [claim_checks(r) for r in data.per_seed]
-    return {k: sum(ok[k] for ok in per_seed) for k in claim_checks(data.res)}
+def seed_hits(per_seed: list[dict], checks: dict[str, bool]) -> dict[str, int]:
+    """On how many of the other seeds' results ``per_seed`` each check holds."""
+    found = [claim_checks(r) for r in per_seed]
+    return {k: sum(ok[k] for ok in found) for k in checks}
 
 
 class _ClaimTable:
-    """The rows of one claim family at a time, over one set of results."""
+    """The rows of one claim family at a time, over one set of results ``res`` (seed 0)
+    and ``per_seed`` (the other seeds); with ``ablation`` results, the chattering
+    claims get a row for them too."""
 
-    def __init__(self, data: Results):
-        self.data = data
-        self.checks = claim_checks(data.res)
-        self.ablation = claim_checks(data.abl)
-        self.hits = seed_hits(data)
+    def __init__(self, res: dict, per_seed: list[dict], ablation: dict | None = None):
+        self.res = res
+        self.checks = claim_checks(res)
+        self.ablation = ablation
+        self.hits = seed_hits(per_seed, self.checks)
 
     def of(self, case, key, digits=3, unit="", label="", res=None) -> Measured:
-        res = self.data.res if res is None else res
+        res = self.res if res is None else res
         return Measured({n: res[(case, n)][key] for n in NAMES}, digits, unit, label)
 
     def claim(self, text, check, *measured) -> Claim:
-        return Claim(text, measured, self.checks[check], self.hits[check])
+        return Claim(text, measured, self.checks[check], self.hits[check], check)
 
     def settling(self, case) -> list[Claim]:
         about_text = f"~{CLAIMED_SETTLING[case]:g} s from {CASE_SHORT[case]}"
@@ -112,20 +117,23 @@ class _ClaimTable:
         ]
 
     def chatter(self, case) -> list[Claim]:
-        ablation = self.of(case, "force_total_variation", 4, " N", res=self.data.abl)
-        return [
+        rows = [
             self.claim(
                 f"ISMC chatters, MSTC/NSSTC don't ({case}; total variation of F)",
                 f"chatter_{case}",
                 self.of(case, "force_total_variation", 4, " N"),
-            ),
-            Claim(
-                f"same without the unmatched disturbance (ablation, {case})",
-                (ablation,),
-                self.ablation[f"chatter_{case}"],
-                None,
-            ),
+            )
         ]
+        if self.ablation is not None:
+            rows.append(
+                Claim(
+                    f"same without the unmatched disturbance (ablation, {case})",
+                    (self.of(case, "force_total_variation", 4, " N", res=self.ablation),),
+                    claim_checks(self.ablation)[f"chatter_{case}"],
+                    None,
+                )
+            )
+        return rows
 
     def effort(self, case) -> Claim:
         return self.claim(
@@ -150,12 +158,21 @@ class _ClaimTable:
         )
 
 
-def paper_claims(data: Results) -> list[Claim]:
-    """The claims table: every claim with what was measured and whether it holds."""
-    table = _ClaimTable(data)
+def _rows(table: _ClaimTable) -> list[Claim]:
     rows = [row for case in CASES for row in table.settling(case)]
     rows += [row for case in CASES for row in table.chatter(case)]
     rows += [table.effort(case) for case in CASES]
     rows += [table.overshoot(case) for case in CASES]
     rows += [table.errors(case) for case in CASES]
     return rows
+
+
+def paper_claims(data: Results) -> list[Claim]:
+    """The claims table: every claim with what was measured and whether it holds."""
+    return _rows(_ClaimTable(data.res, data.per_seed, data.abl))
+
+
+def surface_claims(res: dict, per_seed: list[dict]) -> list[Claim]:
+    """The same claims on any results of the three controllers (``res[(case, name)]``
+    for seed 0, ``per_seed`` for the others), without the ablation rows."""
+    return _rows(_ClaimTable(res, per_seed))

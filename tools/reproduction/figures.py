@@ -1,8 +1,9 @@
 """The figures of docs/REPRODUCTION.md (matplotlib, Agg backend): analogues of the
 paper's Figs. 4-9 for both cases, the ablation without the unmatched disturbance, the
-theta x gamma sweep and the literal formulation. :data:`FIGURES` names every file with
-its caption (the report lists the same), and :func:`draw_all` writes them from a
-:class:`~tools.reproduction.collect.Results`."""
+theta x gamma sweep, the literal formulation, the comparison with the classical
+baselines (``classical_*``) and the designed surface (``designed_*``).
+:data:`FIGURES` names every file with its caption (the report lists the same), and
+:func:`draw_all` writes them from a :class:`~tools.reproduction.collect.Results`."""
 
 from __future__ import annotations
 
@@ -14,9 +15,15 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from baselines.simulate import BatchRecord
+
 from .collect import CASE_LABELS, CASES, LABELS, LITERAL_LIMITS, NAMES, SIGNALS, TARGET, Results
+from .runs import settling_band
+from .variants import COMPARED, DESIGNED, LAMBDA_SCALES, TABLE3_NSSTC_VARIANT
 
 COLORS = {"ismc": "tab:blue", "mstc": "tab:orange", "nsstc": "tab:green"}
+#: The comparison figures show the force over the first seconds only [s].
+FORCE_WINDOW = 10.0
 SIGNAL_LABELS = {
     "position": "position error [m]",
     "hook": "hook sway [rad]",
@@ -45,7 +52,23 @@ FIGURES = (
     ("ablation_effort_zero.png", "force and xi without the unmatched disturbance"),
     ("sweep_theta_gamma.png", "NSSTC theta x gamma sweep"),
     ("literal_formulation.png", 'formulation="paper" runs'),
+    ("classical_response_zero.png", "the paper's family next to LQR, LQI, PD, ZVD: zero state"),
+    ("classical_response_nonzero.png", "the paper's family next to LQR, LQI, PD, ZVD: from X0"),
+    ("designed_states_zero.png", "states with the designed surface, zero initial state"),
+    ("designed_effort_zero.png", "force and xi with the designed surface, zero initial state"),
+    ("designed_lambda_settling.png", "NSSTC position error: Table 3's F vs the designed F"),
 )
+#: Colour, line style and width of the comparison figures' states, by variant key
+#: (Table 3's NSSTC: "nsstc"). NSSTC on the designed surface is drawn wide: LQR runs on
+#: top of it.
+COMPARISON_STYLES = {
+    "nsstc": ("0.45", "--", 1.0),
+    "nsstc-designed": ("tab:green", "-", 2.5),
+    "lqr": ("tab:blue", "-", 1.0),
+    "lqi": ("tab:orange", "-", 1.0),
+    "pd": ("tab:red", "-", 1.0),
+    "zvd": ("tab:purple", "-", 1.0),
+}
 
 
 def _save(fig, path: Path) -> None:
@@ -54,7 +77,7 @@ def _save(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_states(runs: dict, case: str, path: Path, fig_no: int) -> None:
+def plot_states(runs: dict, case: str, path: Path, fig_no: int, title: str | None = None) -> None:
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for n in NAMES:
         r = runs[(case, n)]
@@ -67,7 +90,8 @@ def plot_states(runs: dict, case: str, path: Path, fig_no: int) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     axes[0, 0].legend()
-    fig.suptitle(f"Fig. {fig_no} analogue: states, {CASE_LABELS[case]} (seed 0)")
+    title = f"Fig. {fig_no} analogue" if title is None else title
+    fig.suptitle(f"{title}: states, {CASE_LABELS[case]} (seed 0)")
     _save(fig, path)
 
 
@@ -163,6 +187,80 @@ def plot_literal(literal: dict, path: Path) -> None:
     _save(fig, path)
 
 
+def comparison_series(data: Results, case: str) -> list[tuple[str, str, BatchRecord]]:
+    """``(variant key, label, seed-0 record)`` of the comparison figure."""
+    series = [("nsstc", f"{LABELS['nsstc']} (Table 3 F)", data.runs[(case, "nsstc")])]
+    for v in COMPARED:
+        series.append((v.key, v.label, data.variants[(v.key, True)].records[(case, 1.0)]))
+    return series
+
+
+def plot_comparison(data: Results, case: str, path: Path) -> None:
+    panels = ((0, "cart position x [m]"), (2, "hook sway [rad]"), (4, "payload sway [rad]"))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    for key, label, rec in comparison_series(data, case):
+        color, style, width = COMPARISON_STYLES[key]
+        for ax, (j, _) in zip(axes.flat, panels):
+            ax.plot(rec.t, rec.state[0, :, j], color=color, ls=style, lw=width, label=label)
+        early = rec.t <= FORCE_WINDOW
+        axes[1, 1].plot(rec.t[early], rec.force[0, early], color=color, ls=style, lw=0.7)
+    axes[0, 0].axhline(TARGET, color="k", ls=":", lw=0.8)
+    for ax, (_, label) in zip(axes.flat, (*panels, (None, f"force [N], first {FORCE_WINDOW:g} s"))):
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"Paper's family next to classical controllers: {CASE_LABELS[case]} (seed 0)")
+    _save(fig, path)
+
+
+def designed_runs(data: Results) -> dict:
+    """``(case, name) -> seed-0 record`` of the paper's three on the designed surface."""
+    return {
+        (case, v.controller): data.variants[(v.key, True)].records[(case, 1.0)]
+        for v in DESIGNED
+        for case in CASES
+    }
+
+
+def plot_lambda_settling(data: Results, path: Path) -> None:
+    """abs(position error) of NSSTC, log scale: Table 3's F vs the designed F, lambdas
+    scaled (unmatched ablated), and both F with the paper's disturbances (seed 0)."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharey=True)
+    scales = sorted((1.0, *LAMBDA_SCALES))
+    shades = dict(zip(scales, (0.45, 0.7, 1.0)))
+    keys = {"Table 3": TABLE3_NSSTC_VARIANT.key, "designed": "nsstc-designed"}
+    maps = {"Table 3": plt.cm.Blues, "designed": plt.cm.Greens}
+    for i, case in enumerate(CASES):
+        for surface, key in keys.items():
+            ablated = data.variants[(key, False)]
+            for scale in scales:
+                rec = ablated.records[(case, scale)]
+                axes[i, 0].semilogy(
+                    rec.t, np.abs(rec.state[0, :, 0] - TARGET), color=maps[surface](shades[scale]),
+                    lw=1.0, label=f"{surface} F, lambdas x{scale:g}",
+                )  # fmt: skip
+        with_d = {"Table 3": data.runs[(case, "nsstc")]}
+        with_d["designed"] = data.variants[("nsstc-designed", True)].records[(case, 1.0)]
+        for surface, rec in with_d.items():
+            axes[i, 1].semilogy(
+                rec.t, np.abs(rec.state[0, :, 0] - TARGET), color=maps[surface](1.0), lw=0.8,
+                label=f"{surface} F",
+            )  # fmt: skip
+        band = settling_band(CASES[case][0])
+        for j, what in enumerate(("unmatched ablated", "paper's disturbances")):
+            ax = axes[i, j]
+            ax.axhline(band, color="k", ls=":", lw=0.8, label="2 % band")
+            ax.set_ylim(1e-5, 2.0)
+            ax.set_title(f"NSSTC-ISM abs(x - x_d) [m], {CASE_LABELS[case]}, {what}", fontsize=9)
+            ax.set_xlabel("time [s]")
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=7)
+    scaled = "/".join(f"x{k:g}" for k in scales)
+    fig.suptitle(f"NSSTC-ISM with Table 3's F and the designed F, lambdas {scaled} (seed 0)")
+    _save(fig, path)
+
+
 def draw_all(data: Results, fig_dir: Path) -> None:
     """Write every file of :data:`FIGURES` into ``fig_dir``."""
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -178,3 +276,9 @@ def draw_all(data: Results, fig_dir: Path) -> None:
     )
     plot_sweep(data, fig_dir / "sweep_theta_gamma.png")
     plot_literal(data.literal, fig_dir / "literal_formulation.png")
+    for case in CASES:
+        plot_comparison(data, case, fig_dir / f"classical_response_{case}.png")
+    runs = designed_runs(data)
+    plot_states(runs, "zero", fig_dir / "designed_states_zero.png", 0, title="Designed surface")
+    plot_effort(runs, "zero", fig_dir / "designed_effort_zero.png", "Designed surface")
+    plot_lambda_settling(data, fig_dir / "designed_lambda_settling.png")

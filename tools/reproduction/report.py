@@ -2,8 +2,10 @@
 :class:`~tools.reproduction.collect.Results` and the claims of
 :mod:`tools.reproduction.claims`: the setup, the choices taken where the paper is
 ambiguous, the closed-loop eigenvalues, the claims table and its plain-words summary,
-the metrics tables, the figure list, the theta x gamma sweep and the literal
-formulation. Every number in the page is formatted here from the results; none is
+the metrics tables, the comparison with the classical baselines
+(:mod:`~tools.reproduction.comparison`), the claims with the designed surface
+(:mod:`~tools.reproduction.designed`), the figure list, the theta x gamma sweep and
+the literal formulation. Every number in the page is formatted here from the results; none is
 typed by hand. :func:`render` returns the page."""
 
 from __future__ import annotations
@@ -21,13 +23,15 @@ from .claims import (
     CHATTER_RATIO,
     CLAIMED_SETTLING,
     MARGIN,
-    Claim,
     claim_checks,
     lowest,
     paper_claims,
 )
 from .collect import CASE_LABELS, CASES, DT, LABELS, LITERAL_LIMITS, NAMES, SIGNALS, TARGET, Results
+from .comparison import comparison_section
+from .designed import designed_section
 from .figures import FIGURES
+from .formatting import eig_text, fmt, measured_text, secs, table, verdict
 
 COMMAND = "python -m tools.reproduction"
 #: "The force blew up" in the literal formulation without an actuator limit [N].
@@ -56,55 +60,6 @@ METRIC_COLUMNS = (
 
 
 # Formatting ---------------------------------------------------------------------------------
-def fmt(v: float, digits: int = 3) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float) and math.isinf(v):
-        return "never"
-    if abs(v) >= 10**digits:
-        return f"{v:.0f}"
-    return f"{v:.{digits}g}"
-
-
-def secs(v: float) -> str:
-    return "never" if math.isinf(v) else f"{fmt(v)} s"
-
-
-def table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def verdict(ok: bool, seed_hits: int | None, n_seeds: int) -> str:
-    base = "**holds**" if ok else "**does not hold**"
-    if seed_hits is None:
-        return base
-    return f"{base} (other seeds: {seed_hits}/{n_seeds})"
-
-
-def eig_text(values: np.ndarray) -> str:
-    parts = []
-    for v in sorted(values, key=lambda z: (z.real, z.imag)):
-        re = round(float(v.real), 3) + 0.0  # no "-0.000"
-        if abs(v.imag) < 1e-9:
-            parts.append(f"{re:.3f}")
-        elif v.imag > 0:
-            parts.append(f"{re:.3f} ± {v.imag:.3f}j")
-    return ", ".join(parts)
-
-
-def measured_text(claim: Claim) -> str:
-    def one(v, group):
-        return fmt(v, group.digits) + ("" if math.isinf(v) else group.unit)
-
-    groups = []
-    for group in claim.measured:
-        text = ", ".join(f"{LABELS[n]} {one(v, group)}" for n, v in group.values.items())
-        groups.append(f"{group.label}: {text}" if group.label else text)
-    return "; ".join(groups)
-
-
 # Sections -----------------------------------------------------------------------------------
 def header(data: Results) -> list[str]:
     return [
@@ -513,6 +468,8 @@ SECTIONS = (
     claims_section,
     metrics_tables,
     actuator_limit,
+    comparison_section,
+    designed_section,
     figure_list,
     sweep_section,
     literal_section,
