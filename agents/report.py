@@ -430,6 +430,17 @@ def winners(result: BenchmarkResult, analysis: Analysis) -> list[str]:
                 continue
             value, label = min(cells)
             wins.append(f"{words}: **{label}** ({fmt(value)}){_why(label, spec_of, metric)}")
+        late = [
+            f"{spec.label} {100 * v.max():.3g}"
+            for spec in result.specs
+            if (v := result.values(spec.label, sc.name, "late_position_error")).size
+            and np.isfinite(v).all()
+        ]
+        if late:
+            wins.append(
+                "largest late position error over the seeds (mean abs(x - x_d) over the last "
+                "2 s, in cm): " + ", ".join(late)
+            )
         ended = (
             ("episodes stopped at a constraint: " + ", ".join(stopped))
             if stopped
