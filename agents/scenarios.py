@@ -10,6 +10,8 @@ Seed ranges are kept apart, so nothing is evaluated on the seeds it was trained 
 
 * training envs use ``seed + rank`` (small numbers), then unseeded resets;
 * the training-time evaluation uses ``EVAL_SEED_START + k``;
+* tuning (``python -m agents.tune``: the gain studies' training episodes and the RL
+  studies' trial evaluations) uses ``TUNE_SEED_START + k``, below the benchmark's;
 * the benchmark uses ``BENCHMARK_SEED_START + k``.
 """
 
@@ -21,6 +23,7 @@ __all__ = [
     "BENCHMARK_SEED_START",
     "EVAL_SEED_START",
     "SCENARIOS",
+    "TUNE_SEED_START",
     "Scenario",
     "get_scenario",
     "start_only",
@@ -28,6 +31,7 @@ __all__ = [
 ]
 
 EVAL_SEED_START = 10_000
+TUNE_SEED_START = 100_000
 BENCHMARK_SEED_START = 1_000_000
 
 
