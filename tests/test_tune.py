@@ -490,3 +490,18 @@ def test_the_report_tunes_compares_and_writes_the_page_and_presets(tmp_path):
         assert name == "nsstc" and set(kwargs) == names
     with pytest.raises(SystemExit):  # an earlier campaign is neither mixed in nor deleted silently
         tune_main(argv)
+
+
+def test_the_committed_tuned_presets_load_and_the_page_lists_them():
+    """agents/tuned/ and docs/TUNING.md come from `python -m agents.tune report --preset docs`."""
+    files = sorted((ROOT / "agents" / "tuned").glob("*/*/best.yml"))
+    assert files, "run: python -m agents.tune report --preset docs --fresh"
+    page = (ROOT / "docs" / "TUNING.md").read_text()
+    for path in files:
+        name, kwargs = load_preset(path)
+        record = yaml.safe_load(path.read_text())
+        scenario, space = path.parent.parent.name, path.parent.name
+        assert name == "nsstc" and record["scenario"] == scenario
+        assert record["training_seeds"]["start"] == scenarios.TUNE_SEED_START
+        assert record["held_out"]["seeds"]["start"] == scenarios.BENCHMARK_SEED_START
+        assert f"`agents/tuned/{scenario}/{space}/best.yml`" in page
