@@ -60,6 +60,7 @@ class Evaluation(NamedTuple):
     surface_rate: np.ndarray | None = None  # integrand of the surface integral
     gamma_b: np.ndarray | None = None  # Gamma B(X) (after the singularity floor)
     singular: np.ndarray | None = None  # bool: |Gamma B(X)| was below the floor
+    reaching: np.ndarray | None = None  # v of xi' = v + phi, reaching offset included
 
 
 class BatchedController:

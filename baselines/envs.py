@@ -52,27 +52,60 @@ def make_residual_env(
     baseline: str | Controller = "nsstc",
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
+    *,
+    residual: str = "force",
+    max_offset: float = 0.5,
+    max_offset_rate: float = 1.0,
+    max_offset_acceleration: float = 2.0,
+    reward="tracking",
+    baseline_subtracted: bool = False,
+    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneResidualEnv:
     """``DPCraneResidual-v0``: a ``DPCraneEnv(**env_kwargs)`` under ``baseline`` (a name of
-    :data:`baselines.CONTROLLERS`; ``controller_kwargs`` override its parameters)."""
+    :data:`baselines.CONTROLLERS`; ``controller_kwargs`` override its parameters); the
+    other arguments are :class:`~crane_gym.envs.DPCraneResidualEnv`'s."""
     crane = _crane("make_residual_env", env_kwargs)
     controller = _controller("make_residual_env", baseline, controller_kwargs, crane.config, 1)
-    return DPCraneResidualEnv(crane, controller, residual_scale=residual_scale)
+    return DPCraneResidualEnv(
+        crane,
+        controller,
+        residual_scale=residual_scale,
+        residual=residual,
+        max_offset=max_offset,
+        max_offset_rate=max_offset_rate,
+        max_offset_acceleration=max_offset_acceleration,
+        reward=reward,
+        baseline_subtracted=baseline_subtracted,
+        observe_plant=observe_plant,
+    )
 
 
 def make_tuning_env(
     baseline: str | Controller = "nsstc",
     tunables=("theta", "gamma"),
-    ranges: dict | None = None,
+    ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
+    *,
+    reward="paper",
+    baseline_subtracted: bool = False,
+    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneTuningEnv:
     """``DPCraneTuning-v0``: a ``DPCraneEnv(**env_kwargs)`` whose ``baseline``
-    controller's ``tunables`` the agent sets each step."""
+    controller's ``tunables`` the agent sets each step; the other arguments are
+    :class:`~crane_gym.envs.DPCraneTuningEnv`'s."""
     crane = _crane("make_tuning_env", env_kwargs)
     controller = _controller("make_tuning_env", baseline, controller_kwargs, crane.config, 1)
-    return DPCraneTuningEnv(crane, controller, tunables=tunables, ranges=ranges)
+    return DPCraneTuningEnv(
+        crane,
+        controller,
+        tunables=tunables,
+        ranges=ranges,
+        reward=reward,
+        baseline_subtracted=baseline_subtracted,
+        observe_plant=observe_plant,
+    )
 
 
 def _vector_config(owner: str, env_kwargs: dict) -> CraneConfig:
@@ -91,13 +124,31 @@ def make_residual_vector(
     baseline: str | Controller = "nsstc",
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
+    *,
+    residual: str = "force",
+    max_offset: float = 0.5,
+    max_offset_rate: float = 1.0,
+    max_offset_acceleration: float = 2.0,
+    reward="tracking",
+    baseline_subtracted: bool = False,
+    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneResidualVectorEnv:
     """``vector_entry_point`` of ``DPCraneResidual-v0`` (kwargs as :func:`make_residual_env`)."""
     config = _vector_config("make_residual_vector", env_kwargs)
     controller = _controller("make_residual_vector", baseline, controller_kwargs, config, num_envs)
     return DPCraneResidualVectorEnv(
-        num_envs, controller=controller, residual_scale=residual_scale, **env_kwargs
+        num_envs,
+        controller=controller,
+        residual_scale=residual_scale,
+        residual=residual,
+        max_offset=max_offset,
+        max_offset_rate=max_offset_rate,
+        max_offset_acceleration=max_offset_acceleration,
+        reward=reward,
+        baseline_subtracted=baseline_subtracted,
+        observe_plant=observe_plant,
+        **env_kwargs,
     )
 
 
@@ -105,13 +156,24 @@ def make_tuning_vector(
     num_envs: int = 1,
     baseline: str | Controller = "nsstc",
     tunables=("theta", "gamma"),
-    ranges: dict | None = None,
+    ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
+    *,
+    reward="paper",
+    baseline_subtracted: bool = False,
+    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneTuningVectorEnv:
     """``vector_entry_point`` of ``DPCraneTuning-v0`` (kwargs as :func:`make_tuning_env`)."""
     config = _vector_config("make_tuning_vector", env_kwargs)
     controller = _controller("make_tuning_vector", baseline, controller_kwargs, config, num_envs)
     return DPCraneTuningVectorEnv(
-        num_envs, controller=controller, tunables=tunables, ranges=ranges, **env_kwargs
+        num_envs,
+        controller=controller,
+        tunables=tunables,
+        ranges=ranges,
+        reward=reward,
+        baseline_subtracted=baseline_subtracted,
+        observe_plant=observe_plant,
+        **env_kwargs,
     )

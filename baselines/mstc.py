@@ -13,12 +13,13 @@ __all__ = ["MSTC"]
 class MSTC(SlidingModeController):
     """``v = -lambda1 |xi|^(1/2) sgn xi - lambda2 xi + w``, ``w' = -lambda3 sgn xi - lambda4 xi``.
 
-    ``u_sw = (Gamma B)^-1 v``, by analogy with eq. (22). Tunables: ``lambda1..4``.
+    ``u_sw = (Gamma B)^-1 v``, by analogy with eq. (22). Tunables: ``lambda1..4``,
+    ``surface_blend`` (see :mod:`baselines.sliding_mode`).
     """
 
     NAME = "mstc"
     PARAMS = MSTCParams
-    TUNABLES = ("lambda1", "lambda2", "lambda3", "lambda4")
+    TUNABLES = ("lambda1", "lambda2", "lambda3", "lambda4", "surface_blend")
 
     def _switching(self, xi, w, t):
         s = np.sign(xi)

@@ -16,12 +16,13 @@ class NSSTC(SlidingModeController):
     ``M = (theta-2)/theta`` (ERRATA 6, 7). ``u_sw = (Gamma B)^-1 v`` (eq. 22, ERRATA 9).
 
     ``t`` is the controller clock (zeroed by :meth:`reset`). Tunables (per instance):
-    ``theta`` (>= 2), ``gamma`` (its magnitude is used), ``lambda1..4``.
+    ``theta`` (>= 2), ``gamma`` (its magnitude is used), ``lambda1..4`` and
+    ``surface_blend`` (in [0, 1], see :mod:`baselines.sliding_mode`).
     """
 
     NAME = "nsstc"
     PARAMS = NSSTCParams
-    TUNABLES = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
+    TUNABLES = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4", "surface_blend")
 
     def _validate_tunable(self, name, values):
         if name == "theta":

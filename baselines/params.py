@@ -126,7 +126,13 @@ class Params:
 
 
 class _GainParams(Params):
-    """The paper's controllers: a sliding surface and their switching gains."""
+    """The paper's controllers: a sliding surface and their switching gains.
+
+    ``surface_blend`` (sigma in ``[0, 1]``, default 0) schedules the state feedback of
+    eq. (16) between the surface's ``F`` (Table 3's) and the LQR-designed one:
+    ``F(sigma) = (1 - sigma) F + sigma F_designed``
+    (:class:`~baselines.sliding_mode.SlidingModeController`).
+    """
 
     def _validate(self) -> None:
         if not isinstance(self.surface, SurfaceParams):
@@ -134,6 +140,7 @@ class _GainParams(Params):
                 f"{type(self).__name__}.surface must be a SurfaceParams, got {self.surface!r}"
             )
         super()._validate()
+        validate_blend(f"{type(self).__name__}.surface_blend", self.surface_blend)
 
     def replace(self, **changes):
         """A validated copy with ``changes``; surface fields may be given directly too."""
@@ -160,6 +167,7 @@ class ISMCParams(_GainParams):
     surface: SurfaceParams = field(default_factory=SurfaceParams)
     k: float = 30.0
     eta: float = 30.0
+    surface_blend: float = 0.0
 
     _NON_NEGATIVE = ("k", "eta")
 
@@ -180,6 +188,7 @@ class MSTCParams(_GainParams):
     lambda2: float = 30.0
     lambda3: float = 20.0
     lambda4: float = 5.0
+    surface_blend: float = 0.0
 
     _NON_NEGATIVE = ("lambda1", "lambda2", "lambda3", "lambda4")
 
@@ -211,6 +220,7 @@ class NSSTCParams(_GainParams):
     lambda4: float = 5.0
     gamma: float = 50.0
     theta: float = 3.0
+    surface_blend: float = 0.0
 
     _NON_NEGATIVE = ("lambda1", "lambda2", "lambda3", "lambda4")
 
@@ -220,6 +230,14 @@ class NSSTCParams(_GainParams):
         if not math.isfinite(g):
             raise ValueError(f"NSSTCParams.gamma must be finite, got {self.gamma!r}")
         validate_theta("NSSTCParams.theta", self.theta)
+
+
+def validate_blend(name: str, blend) -> np.ndarray:
+    """``blend`` as a float array; ``ValueError`` unless every value is in ``[0, 1]``."""
+    arr = np.asarray(blend, dtype=np.float64)
+    if not np.isfinite(arr).all() or (arr < 0.0).any() or (arr > 1.0).any():
+        raise ValueError(f"{name} must be in [0, 1], got {blend!r}")
+    return arr
 
 
 def validate_theta(name: str, theta) -> np.ndarray:

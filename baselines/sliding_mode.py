@@ -17,7 +17,18 @@ surface starts at ``xi = 0`` and the switching law keeps it there, so
 only chooses which combination of the uncertainty the switching term rejects, and
 the lambdas how hard. Table 3's ``F`` leaves slow, lightly damped poles;
 ``surface="designed"`` (:func:`baselines.design.designed_surface`) replaces it by an
-LQR gain on ``(A_lin, B0)``.
+LQR gain on ``(A_lin, B0)``, and the tunable ``surface_blend`` sigma in ``[0, 1]``
+schedules between the two per instance: ``F(sigma) = (1 - sigma) F + sigma F_designed``
+(``A_lin - B0 F(sigma)`` is Hurwitz over the whole range on Table 2,
+``tests/test_lever.py``).
+
+What the controller-loop envs read or set besides the protocol:
+
+* ``reaching``: the last computed ``v`` (the reaching-law value, so that on the
+  surface ``xi' = v + phi``); ``(xi_end - xi_start)/T - mean(v)`` over a step is
+  then the lumped uncertainty ``phi`` the integral surface sees;
+* ``set_reaching_offset(r, mask=None)``: an ``(N,)`` offset added to ``v``, so
+  ``u_sw = (Gamma B)^-1 (v + r)`` (zeroed at every reset).
 """
 
 from __future__ import annotations
@@ -27,6 +38,8 @@ import numpy as np
 from crane_gym import physics, straight_line
 
 from .base import BatchedController, Evaluation, rows_dot
+from .design import designed_surface
+from .params import validate_blend
 
 __all__ = ["SlidingModeController"]
 
@@ -91,6 +104,10 @@ class SlidingModeController(BatchedController):
         self.w_state = np.zeros(n)
         self.clock = np.zeros(n)
         self.singular = np.zeros(n, dtype=bool)
+        self.reaching = np.zeros(n)
+        self.reaching_offset = np.zeros(n)
+        self._offset_active = False
+        self._F_designed = None  # designed on first use of surface_blend
 
     @property
     def model(self) -> straight_line.BatchedFunction:
@@ -105,6 +122,55 @@ class SlidingModeController(BatchedController):
         for arr in (self.integral, self.w_state, self.clock):
             arr[sel] = 0.0
         self.singular[sel] = False
+        self.reaching = self.reaching.copy()  # fresh: callers may still hold the last one
+        self.reaching[sel] = 0.0
+        offset = self.reaching_offset.copy()
+        offset[sel] = 0.0
+        self._store_offset(offset)
+
+    # Gains and the reaching offset ----------------------------------------------
+    def _validate_tunable(self, name, values):
+        if name == "surface_blend":
+            validate_blend(f"{type(self).__name__}.surface_blend", values)
+        else:
+            super()._validate_tunable(name, values)
+
+    def _gains_changed(self) -> None:
+        super()._gains_changed()
+        blend = self.surface_blend
+        self._blended = bool(blend.any())
+        if self._blended and self._F_designed is None:
+            surface = designed_surface(self.nominal_params, surface=self.surface)
+            self._F_designed = np.array(surface.F)
+
+    @property
+    def state_feedback(self) -> np.ndarray:
+        """``(N, 6)``: each instance's ``F(sigma) = (1 - sigma) F + sigma F_designed``."""
+        rows = np.broadcast_to(self.F, (self.num_envs, 6))
+        if not self._blended:
+            return rows.copy()
+        sigma = self.surface_blend[:, None]
+        return (1.0 - sigma) * rows + sigma * self._F_designed
+
+    def set_reaching_offset(self, values, mask=None) -> None:
+        """Add ``values`` (``(N,)`` or a scalar, finite) to the reaching law ``v`` of the
+        instances in ``mask`` (all if ``None``) until changed or reset."""
+        arr = np.asarray(values, dtype=np.float64)
+        if not np.isfinite(arr).all():
+            raise ValueError(f"{type(self).__name__}: the reaching offset must be finite")
+        offset = self.reaching_offset.copy()
+        offset[slice(None) if mask is None else self._check_mask(mask)] = arr
+        self._store_offset(offset)
+        self.generation += 1
+
+    def _store_offset(self, offset: np.ndarray) -> None:
+        self.reaching_offset = offset
+        self._offset_active = bool(offset.any())
+
+    def compute(self, state, reference, reference_rate=None, *, evaluation=None) -> np.ndarray:
+        ev = self.evaluate(state, reference, reference_rate) if evaluation is None else evaluation
+        self.reaching = ev.reaching
+        return super().compute(state, reference, reference_rate, evaluation=ev)
 
     # The control law -------------------------------------------------------
     def evaluate(self, state, reference, reference_rate=None) -> Evaluation:
@@ -127,9 +193,14 @@ class SlidingModeController(BatchedController):
         if reference_rate is not None:
             gamma_g = gamma_g - rows_dot(np.asarray(reference_rate, dtype=np.float64), Gm)
         fe = rows_dot(e, self.F)
+        if self._blended:  # F(sigma) e, exactly F e where sigma = 0
+            sigma = self.surface_blend
+            fe = (1.0 - sigma) * fe + sigma * rows_dot(e, self._F_designed)
         u_eq = -gamma_g / gamma_b - fe
         xi = rows_dot(e - self.e0, Gm) - self.integral
         v_sw, w_rate = self._switching(xi, self.w_state, self.clock)
+        if self._offset_active:
+            v_sw = v_sw + self.reaching_offset
         u_sw = v_sw / gamma_b
         return Evaluation(
             xi,
@@ -142,6 +213,7 @@ class SlidingModeController(BatchedController):
             surface_rate=gamma_ae - gamma_b * fe,
             gamma_b=gamma_b,
             singular=singular,
+            reaching=v_sw,
         )
 
     def _advance(self, evaluation: Evaluation, reference, reference_rate) -> None:

@@ -48,7 +48,7 @@ def test_zero_residual_reproduces_the_baseline_alone(name):
         o, r, terminated, truncated, info = env.step(np.zeros(1, dtype=np.float32))
         np.testing.assert_allclose(info["state"], state, rtol=0, atol=1e-12)
         np.testing.assert_allclose(o[:8], obs, rtol=0, atol=1e-12)
-        assert r == pytest.approx(reward, abs=1e-12)
+        assert r == pytest.approx(reward * env.unwrapped.control_period, abs=1e-12)  # per second
         assert info["controller"]["applied_force"] == info["controller"]["baseline_force"]
     assert not (terminated or truncated)
 

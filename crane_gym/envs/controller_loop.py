@@ -14,6 +14,8 @@ shared with the native vector versions in :mod:`crane_gym.vector.controller_loop
 
 from __future__ import annotations
 
+import copy
+import textwrap
 from typing import Any
 
 import gymnasium as gym
@@ -21,10 +23,23 @@ import numpy as np
 from gymnasium import spaces
 
 from ..episodes import OBSERVATION_NAMES, checked_actions
-from ..params import validate_positive
 from ..protocols import Controller
 from .dp_crane import DPCraneEnv
-from .features import INTERNAL_BOUNDS, INTERNAL_NAMES, TuningSpec, internal_features, residual_force
+from .features import (
+    INTERNAL_BOUNDS,
+    INTERNAL_NAMES,
+    PLANT_BOUNDS,
+    PLANT_NAMES,
+    ResidualChannel,
+    TuningSpec,
+    checked_flag,
+    internal_features,
+    plant_features,
+    unchanged_force,
+)
+from .step_signals import SubstepSignals, checked_rewards, resolve_reward
+
+_ONE = np.ones(1, dtype=bool)
 
 __all__ = [
     "CRANE_ATTRIBUTES",
@@ -102,25 +117,59 @@ class ControllerLoopEnv(gym.Env):
     rather than a ``gym.Wrapper`` because it replaces the crane's step by its own
     1 kHz loop; ``.env`` is the crane env and random numbers are the crane's.
 
-    Subclasses define the action space, the extra observation columns
+    ``reward``, ``baseline_subtracted`` and ``observe_plant`` are documented in the
+    subclasses. Subclasses define the action space, the extra observation columns
     (``extra_names``) and ``step``, which calls :meth:`_run_step` with
-    ``force_fn(baseline_force) -> applied force``.
+    ``force_fn(baseline_force) -> applied force``, and end their ``__init__`` with
+    :meth:`_start_twin`.
     """
 
-    def __init__(self, env: DPCraneEnv, controller: Controller, extra_names=()):
+    def __init__(
+        self,
+        env: DPCraneEnv,
+        controller: Controller,
+        extra_names=(),
+        *,
+        reward="tracking",
+        baseline_subtracted: bool = False,
+        observe_plant: bool = False,
+    ):
         if not isinstance(env, DPCraneEnv):
             raise ValueError(f"env must be a DPCraneEnv, got {env!r}")
         self.env = env
         self.controller = check_controller(controller, env.dt, 1)
         self.render_mode = env.render_mode
         self.metadata = dict(env.metadata)
-        self.extra_names = tuple(extra_names)
+        self.reward = reward
+        self._reward_fn = resolve_reward(reward)
+        self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
+        self.observe_plant = checked_flag("observe_plant", observe_plant)
+        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
         base = env.observation_space.high
-        extra = np.ones(len(self.extra_names), dtype=np.float32)
-        high = np.concatenate([base, INTERNAL_BOUNDS, extra]).astype(np.float32)
+        extra = np.ones(len(extra_names), dtype=np.float32)
+        plant = PLANT_BOUNDS if self.observe_plant else np.zeros(0, dtype=np.float32)
+        high = np.concatenate([base, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._last_baseline = np.zeros(1)
         self._last_applied = np.zeros(1)
+        self._signals = None
+        if self._reward_fn is not None or self.observe_plant:
+            self._signals = SubstepSignals(
+                1, env.n_substeps, env.dt, controller, env.force_of_input
+            )
+            env.add_substep_listener(self._signals.on_substep)
+        self._velocity_change = np.zeros(1)
+        self._twin = None
+        self._twin_running = False
+
+    def _start_twin(self) -> None:
+        """With ``baseline_subtracted``: a copy of this env, made before anything ran,
+        that runs the baseline alone in lockstep (:meth:`_shadow_step`)."""
+        if self.baseline_subtracted:
+            twin = copy.deepcopy(self, {id(self.reward): self.reward})  # shared, not copied
+            twin.baseline_subtracted = False
+            twin.env.render_mode = twin.render_mode = None
+            self._twin = twin
 
     def __getattr__(self, name: str):
         if name in CRANE_ATTRIBUTES and "env" in self.__dict__:
@@ -169,40 +218,103 @@ class ControllerLoopEnv(gym.Env):
 
     # Gymnasium API --------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        twin = self._twin
+        # The twin draws what this env draws: the same seed, or a copy of the generator.
+        twin_rng = copy.deepcopy(self.env.np_random) if twin is not None and seed is None else None
         obs, info = self.env.reset(seed=seed, options=options)
         book = self.env.book
         self.controller.reset(book.measured, book.reference_state())
         self._on_reset()
         self._last_baseline = np.zeros(1)
         self._last_applied = np.zeros(1)
+        self._velocity_change = np.zeros(1)
+        if self._signals is not None:
+            self._signals.restart(_ONE)
+        if twin is not None:
+            if twin_rng is not None:
+                twin.env.np_random = twin_rng
+            twin.reset(seed=seed, options=options)
+            twin._twin_running = True
         return self._augment(obs), self._with_controller_info(info)
 
     def _on_reset(self) -> None:
         """Subclasses restore what an episode starts with (e.g. default gains)."""
 
+    def _controller_reference(self, reference, rate, running):
+        """The reference and feed-forward the controller tracks this substep."""
+        return reference, rate
+
+    def _observed_reference(self, reference):
+        """The reference the observation evaluates the controller against."""
+        return reference
+
     def _run_step(self, force_fn):
         """One env step with ``force_fn(baseline_force) -> applied force`` per substep."""
         crane, ctrl = self.env, self.controller
         book, nominal, actuator = crane.book, crane.nominal_params, crane.actuator
+        twin_reward = self._twin._shadow_step() if self._twin is not None else 0.0
+        velocity_start = book.measured[:, 1].copy()
+        if self._signals is not None:
+            self._signals.begin()
 
         def input_fn(state: np.ndarray, t: float) -> float:
-            baseline = ctrl.compute(state[None], book.reference_state(t), book.reference_rate(t))
+            reference, rate = self._controller_reference(
+                book.reference_state(t), book.reference_rate(t), _ONE
+            )
+            baseline = ctrl.compute(state[None], reference, rate)
             applied = force_fn(baseline)
             self._last_baseline, self._last_applied = baseline, applied
             return float(actuator.input_from_force(nominal, applied, state[1])[0])
 
         obs, reward, terminated, truncated, info = crane.step_with(input_fn)
+        self._velocity_change = book.measured[:, 1] - velocity_start
+        reward = self._step_reward(reward, terminated) - twin_reward
         return self._augment(obs), reward, terminated, truncated, self._with_controller_info(info)
+
+    def _step_reward(self, crane_reward: float, terminated: bool) -> float:
+        """This step's reward (see ``reward=``), before a baseline is subtracted."""
+        if self._signals is not None:
+            self._signals.end()
+        if self._reward_fn is None:
+            return crane_reward * self.env.control_period
+        signals = self._signals.signals(
+            np.array([terminated]), self.env.book.reference.target, self.env.episode_duration
+        )
+        return float(checked_rewards(self._reward_fn(signals), 1)[0])
+
+    def _shadow_step(self) -> float:
+        """The twin's step: the baseline alone (neutral channel); 0 once it has ended."""
+        if not self._twin_running:
+            return 0.0
+        _, reward, terminated, truncated, _ = self._run_step(unchanged_force)
+        self._twin_running = not (terminated or truncated)
+        return reward
 
     def _augment(self, obs: np.ndarray) -> np.ndarray:
         """Crane observation + controller internals evaluated at the current state."""
         book = self.env.book
         t = self.env.time
-        ev = self.controller.evaluate(book.measured, book.reference_state(), book.reference_rate(t))
+        reference = self._observed_reference(book.reference_state())
+        ev = self.controller.evaluate(book.measured, reference, book.reference_rate(t))
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [obs, extra[0].astype(np.float32), self._extra_observation()]
+        if self.observe_plant:
+            parts.append(self._plant_observation(ev.xi)[0].astype(np.float32))
         out = np.concatenate(parts).astype(np.float32)
         return np.clip(out, self.observation_space.low, self.observation_space.high)
+
+    def _plant_observation(self, xi_end) -> np.ndarray:
+        summary = self._signals.summary
+        return plant_features(
+            xi_end,
+            summary["xi_start"],
+            summary["mean_reaching"],
+            summary["duration"],
+            summary["mean_force"],
+            self._velocity_change,
+            getattr(self.controller, "gamma_b0", None),
+            self.env.book.force_scale,
+        )
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros(0, dtype=np.float32)
@@ -228,23 +340,44 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     one of the paper's controllers (NSSTC-ISM by default) in the loop. At every
     1 ms physics substep of an env step the controller computes its force from the
     measured state (exact unless the scenario has a sensor model) and the reference
-    ``X^d(t)`` (with its feed-forward), and the agent's residual, held over the
-    step, is added to it:
-    ``F_c = F_baseline(X(t)) + residual_scale * max_force * a``. With ``a = 0`` the
-    env reproduces the baseline controller alone, bit for bit.
+    ``X^d(t)`` (with its feed-forward). The agent's residual, held over the step,
+    acts on one of three channels (``residual=``):
+
+    * ``"force"`` (default): added to the controller's force,
+      ``F_c = F_baseline(X(t)) + residual_scale * max_force * a``. The integral
+      sliding mode treats it as a matched disturbance and works against it;
+    * ``"reference"``: shapes the reference the controller tracks: it gets
+      ``X^d + [o, o', 0, 0, 0, 0]`` and the offset's rate ``[o', o'', 0, 0, 0, 0]``
+      as feed-forward, where the offset ``o`` follows the goal ``max_offset * a``
+      smoothly (speed at most ``max_offset_rate``, acceleration at most
+      ``max_offset_acceleration``, never past the goal, so ``|o| <= max_offset``;
+      its velocity is continuous, as a jump would make the sliding variable jump:
+      :class:`~crane_gym.envs.features.ResidualChannel`). The sliding mode tracks
+      the shaped reference instead of rejecting it; reward and observation still
+      measure against the task's ``X^d``;
+    * ``"switching"``: added to the reaching law of the sliding-mode controllers,
+      ``u_sw = (Gamma B)^-1 (v + r)`` with
+      ``r = residual_scale * max_force * |Gamma B0| * a`` (at rest the same force
+      bound as ``"force"``). A controller without a reaching law (``lqr``, ``lqi``,
+      ``pd``, ``zvd``) raises ``ValueError``.
+
+    With ``a = 0`` every channel reproduces the baseline controller alone
+    (``tests/test_lever.py`` pins it to 1e-12).
 
     ## Action Space
 
-    ``Box(-1, 1, (1,), float32)``: the residual as a fraction of
-    ``residual_scale * max_force`` (default 0.2 x 250 N = 50 N). Values outside
+    ``Box(-1, 1, (1,), float32)``: the residual as a fraction of its bound (default
+    0.2 x 250 N = 50 N for ``"force"``; 0.5 m for ``"reference"``). Values outside
     ``[-1, 1]`` are clipped; NaN, infinite or wrongly shaped actions raise
-    ``ValueError``. The sum is saturated at the actuator limit; in voltage mode it
-    is turned into a voltage with eq. (9) and the nominal model.
+    ``ValueError``. The applied force is saturated at the actuator limit; in voltage
+    mode it is turned into a voltage with eq. (9) and the nominal model.
 
     ## Observation Space
 
-    ``Box(-high, high, (11,), float32)``: the crane's 8 observations, then the
-    controller's internals evaluated at the current state (before the next step):
+    ``Box(-high, high, (11 + m,), float32)``: the crane's 8 observations, then the
+    controller's internals evaluated at the current state (before the next step),
+    then the channel's state (``"reference"`` only) and the plant columns
+    (``observe_plant=True`` only):
 
     | Num | Observation                                        | high     | Unit |
     |-----|----------------------------------------------------|----------|------|
@@ -252,20 +385,31 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     | 8   | sliding variable ``xi / 10`` (eq. 11)               | 10       | -    |
     | 9   | super-twisting integral ``w / 50`` (0 for ISMC)     | 10       | -    |
     | 10  | baseline force ``F_baseline / max_force``           | 1        | -    |
+    | 11  | ``"reference"``: offset ``o / max_offset``           | 1        | -    |
+    | 12  | ``"reference"``: its rate ``o' / max_offset_rate``   | 1        | -    |
+    <PLANT_COLUMNS>
 
     Values beyond ``high`` are clipped. ``info["controller"]`` has the unscaled
     ``xi``, ``w``, ``u_eq``, ``u_sw``, the last substep's ``baseline_force`` and
-    ``applied_force`` [N] and the controller's gains.
+    ``applied_force`` [N], the controller's gains and, in step infos, the channel's
+    state: ``residual_force`` [N], or ``reference_offset`` [m],
+    ``reference_offset_rate`` [m/s] and ``offset_goal`` [m], or ``reaching_offset``.
+
+    <PLANT_NOTE>
 
     ## Rewards
 
-    The crane's reward (:class:`crane_gym.reward.QuadraticCost` by default) on the
-    applied force.
+    <REWARDS>
+
+    Default ``"tracking"``: the residual acts on the quantities the crane's
+    quadratic cost weighs (position, sways, force), and it keeps the reward of the
+    shipped residual agents (in units per second).
 
     ## Starting State
 
     As ``DPCraneEnv`` (``reset(options={"initial_state": ..., "target": ...})``).
-    The controller's ``e(0)``, surface integral, ``w`` and clock reset with it.
+    The controller's ``e(0)``, surface integral, ``w`` and clock reset with it, and
+    so do the residual channel's offset and reaching offset.
 
     ## Episode End
 
@@ -277,34 +421,84 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     | argument | default | meaning |
     |---|---|---|
     | ``baseline`` | ``"nsstc"`` | a name of ``baselines.CONTROLLERS``, or a controller |
-    | ``residual_scale`` | ``0.2`` | largest residual as a fraction of ``max_force`` |
+    | ``residual`` | ``"force"`` | the channel: ``"force"``, ``"reference"``, ``"switching"`` |
+    | ``residual_scale`` | ``0.2`` | ``"force"``, ``"switching"``: bound over ``max_force`` |
+    | ``max_offset`` | ``0.5`` | ``"reference"``: largest offset [m] |
+    | ``max_offset_rate`` | ``1.0`` | ``"reference"``: largest offset speed [m/s] |
+    | ``max_offset_acceleration`` | ``2.0`` | ``"reference"``: largest offset acceleration [m/s^2] |
+    | ``reward`` | ``"tracking"`` | see Rewards |
+    | ``baseline_subtracted`` | ``False`` | reward minus the baseline's on the same draws |
+    | ``observe_plant`` | ``False`` | append the plant columns |
     | ``controller_kwargs`` | ``None`` | the controller's parameters, e.g. ``{"theta": 4}`` |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
-    ``gym.make("DPCraneResidual-v0", baseline="mstc", residual_scale=0.1,
-    controller_kwargs={"theta": 4}, control_period=0.02)``; the entry point is
-    ``baselines.envs.make_residual_env``, which builds the controller on the
-    crane's nominal model (it keeps it under ``"mismatch"``). The class itself takes
-    a ``DPCraneEnv`` and any object following
+    ``gym.make("DPCraneResidual-v0", baseline="mstc", residual="reference",
+    reward="paper", controller_kwargs={"theta": 4}, control_period=0.02)``; the
+    entry point is ``baselines.envs.make_residual_env``, which builds the controller
+    on the crane's nominal model (it keeps it under ``"mismatch"``). The class
+    itself takes a ``DPCraneEnv`` and any object following
     :class:`~crane_gym.protocols.Controller`.
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release. Added since, without changing the default observation:
+      ``residual=``, ``reward=``, ``baseline_subtracted=``, ``observe_plant=``; the
+      rewards are accrued per second of simulated time (the crane's reward times
+      the control period), so returns compare across control periods.
     """
 
-    def __init__(self, env: DPCraneEnv, controller: Controller, residual_scale: float = 0.2):
-        validate_positive("DPCraneResidualEnv", "residual_scale", residual_scale)
-        super().__init__(env, controller)
+    def __init__(
+        self,
+        env: DPCraneEnv,
+        controller: Controller,
+        residual_scale: float = 0.2,
+        *,
+        residual: str = "force",
+        max_offset: float = 0.5,
+        max_offset_rate: float = 1.0,
+        max_offset_acceleration: float = 2.0,
+        reward="tracking",
+        baseline_subtracted: bool = False,
+        observe_plant: bool = False,
+    ):
+        if not isinstance(env, DPCraneEnv):
+            raise ValueError(f"env must be a DPCraneEnv, got {env!r}")
+        check_controller(controller, env.dt, 1)
+        channel = ResidualChannel(
+            residual, controller, 1, env.force_scale, env.dt,
+            residual_scale, max_offset, max_offset_rate, max_offset_acceleration,
+        )  # fmt: skip
+        super().__init__(
+            env,
+            controller,
+            extra_names=channel.extra_names,
+            reward=reward,
+            baseline_subtracted=baseline_subtracted,
+            observe_plant=observe_plant,
+        )
+        self.channel = channel
+        self.residual = residual
         self.residual_scale = float(residual_scale)
-        self.max_residual = self.residual_scale * self.env.force_scale
+        self.max_residual = channel.max_residual
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        self._start_twin()
+
+    def _on_reset(self) -> None:
+        self.channel.reset(_ONE)
+
+    def _controller_reference(self, reference, rate, running):
+        return self.channel.shaped(reference, rate, running)
+
+    def _observed_reference(self, reference):
+        return self.channel.held(reference)
+
+    def _extra_observation(self) -> np.ndarray:
+        return self.channel.observation()[0].astype(np.float32)
 
     def step(self, action):
         a = checked_actions(action, 1, 1, single=True)
-        residual = residual_force(a, self.max_residual)
-        obs, reward, terminated, truncated, info = self._run_step(lambda f: f + residual)
-        info["controller"]["residual_force"] = float(residual[0])
+        obs, reward, terminated, truncated, info = self._run_step(self.channel.apply(a, _ONE))
+        info["controller"].update({k: float(v[0]) for k, v in self.channel.info_rows().items()})
         return obs, reward, terminated, truncated, info
 
 
@@ -319,6 +513,19 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     1 ms substep with those gains until the next step. Only the gains change: the
     surface integral, ``w`` and the clock carry on.
 
+    How much the gains move the return: ``DPCraneTuning-v0`` on ``paper-zero``
+    (seed 0) holding each setting for the whole episode, under both named rewards:
+
+    <!-- BEGIN LEVER TABLE: python -m tools.lever_table (do not edit) -->
+    | theta | gamma | return, ``reward='tracking'`` | return, ``reward='paper'`` |
+    |---|---|---|---|
+    | 2 | 1 | -1.8435 | -9.7892 |
+    | 2 | 100 | -1.8444 | -9.6833 |
+    | 10 | 1 | -1.8434 | -10.0069 |
+    | 10 | 100 | -1.8437 | -9.8589 |
+    | 3 | 50 | -1.8439 | -9.6028 |
+    <!-- END LEVER TABLE -->
+
     ## Action Space
 
     ``Box(-1, 1, (k,), float32)``, one component per name in ``tunables``; component
@@ -330,11 +537,25 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     | ``theta`` | [2, 10] | smoothness factor, ``y = (theta-1)/theta``, ``M = (theta-2)/theta`` |
     | ``gamma`` | [1, 100] 1/s | decay of ``exp(-abs(gamma) t)``; the paper's 50 inside |
     | ``lambda1``..``lambda4`` | [0, 2 x Table 3] | i.e. [0, 60], [0, 60], [0, 40], [0, 10] |
+    | ``surface_blend`` | [0, 1] | ``F(sigma) = (1 - sigma) F + sigma F_designed`` (all three) |
     | ``k``, ``eta`` (ISMC) | [0, 60] | |
+
+    ``surface_blend`` schedules the state feedback of eq. (16) between the
+    surface's ``F`` (Table 3's) and the LQR-designed one
+    (:func:`baselines.design.designed_surface`); ``A_lin - B0 F(sigma)`` is
+    Hurwitz over the whole range (``tests/test_lever.py``). ``env.default_action``
+    is the action of the default gains.
+
+    **Safe ranges.** On a plant the controller does not know, part of the default
+    ranges is unsafe: with a payload twice Table 2's, theta above 3 drives the
+    actuator into saturation and leaves a large lasting payload sway
+    (``python -m tools.lever_table --safety``). ``ranges="safe"`` takes
+    ``crane_gym.envs.features.SAFE_RANGES`` for the tunables it covers (theta in
+    [2, 3]), whose corners keep ``SAFE_LIMITS`` there (``tests/test_lever.py``).
 
     ## Observation Space
 
-    ``Box(-high, high, (11 + k,), float32)``:
+    ``Box(-high, high, (11 + k + m,), float32)``:
 
     | Num | Observation                                          | high     | Unit |
     |-----|------------------------------------------------------|----------|------|
@@ -343,14 +564,20 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     | 9   | super-twisting integral ``w / 50``                    | 10       | -    |
     | 10  | baseline force ``F_baseline / max_force``             | 1        | -    |
     | 11+j | current value of tunable ``j``, mapped back to [-1, 1] | 1      | -    |
+    <PLANT_COLUMNS>
 
     The internals are evaluated at the current state with the current gains;
     values beyond ``high`` are clipped. ``info["controller"]`` has the unscaled
     internals and every gain of the controller.
 
+    <PLANT_NOTE>
+
     ## Rewards
 
-    The crane's reward (:class:`crane_gym.reward.QuadraticCost` by default).
+    <REWARDS>
+
+    Default ``"paper"``: the gains trade the paper's criteria against each other
+    (tracking, sway, force, chattering), which is what the paper tunes them for.
 
     ## Starting State
 
@@ -368,32 +595,61 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     |---|---|---|
     | ``baseline`` | ``"nsstc"`` | a name of ``baselines.CONTROLLERS``, or a controller |
     | ``tunables`` | ``("theta", "gamma")`` | names from the controller's ``TUNABLES`` |
-    | ``ranges`` | ``None`` | ``{name: (low, high)}`` overriding the defaults |
+    | ``ranges`` | ``None`` | ``{name: (low, high)}`` overriding the defaults, or ``"safe"`` |
+    | ``reward`` | ``"paper"`` | see Rewards |
+    | ``baseline_subtracted`` | ``False`` | reward minus the default gains' on the same draws |
+    | ``observe_plant`` | ``False`` | append the plant columns |
     | ``controller_kwargs`` | ``None`` | overrides of the controller's parameters |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
     Bad input raises ``ValueError``: an unknown tunable, ``low >= high``, a theta
-    range reaching below 2, negative gains, non-finite bounds.
+    range reaching below 2, a ``surface_blend`` range beyond [0, 1], negative
+    gains, non-finite bounds.
 
-    ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "lambda2"),
-    ranges={"gamma": (5, 80)})``; the entry point is
+    ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "surface_blend"),
+    ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
     ``baselines.envs.make_tuning_env``. The controller computes on the measured
     state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release. Added since, without changing the default observation:
+      the ``surface_blend`` tunable, ``ranges="safe"``, ``reward=`` (default
+      ``"paper"``; it was the crane's reward per step), ``baseline_subtracted=``,
+      ``observe_plant=``.
     """
 
     def __init__(
-        self, env: DPCraneEnv, controller: Controller, tunables=("theta", "gamma"), ranges=None
+        self,
+        env: DPCraneEnv,
+        controller: Controller,
+        tunables=("theta", "gamma"),
+        ranges=None,
+        *,
+        reward="paper",
+        baseline_subtracted: bool = False,
+        observe_plant: bool = False,
     ):
         tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
-        super().__init__(env, controller, extra_names=[f"{n}_fraction" for n in tuning.names])
+        super().__init__(
+            env,
+            controller,
+            extra_names=[f"{n}_fraction" for n in tuning.names],
+            reward=reward,
+            baseline_subtracted=baseline_subtracted,
+            observe_plant=observe_plant,
+        )
         self.tuning = tuning
         self.action_space = spaces.Box(-1.0, 1.0, (tuning.size,), dtype=np.float32)
         defaults = {n: getattr(self.controller.params, n) for n in tuning.names}
         self.default_gains = tuning.clip(defaults)
+        self._start_twin()
+
+    @property
+    def default_action(self) -> np.ndarray:
+        """The action that maps (up to rounding) onto :attr:`default_gains`."""
+        gains = {n: np.array([v]) for n, v in self.default_gains.items()}
+        return self.tuning.normalized(gains)[0].astype(np.float32)
 
     def _on_reset(self) -> None:
         self.controller.set_tunables(**self.default_gains)
@@ -405,4 +661,60 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     def step(self, action):
         a = checked_actions(action, 1, self.tuning.size, single=True)
         self.controller.set_tunables(**self.tuning.values(a))
-        return self._run_step(lambda f: f)
+        return self._run_step(unchanged_force)
+
+
+#: The sections both docstrings share (``help()`` shows them in place).
+_SHARED_SECTIONS = {
+    "<PLANT_COLUMNS>": """\
+| -3  | ``observe_plant``: uncertainty ``phi / (Gamma B0) / max_force`` | 10 | - |
+| -2  | ``observe_plant``: mean applied force ``/ max_force``  | 1        | -    |
+| -1  | ``observe_plant``: mean cart acceleration ``/ 5 m/s^2`` | 10      | -    |
+""",
+    "<PLANT_NOTE>": """\
+``observe_plant=True`` appends the last three columns, from which the plant and the
+disturbance can be inferred; they describe the last step (zero right after a reset):
+the lumped uncertainty the integral surface saw, ``phi = (xi_end - xi_start) / T -
+mean(v)`` (on the surface ``xi' = v + phi``; ``v`` is the reaching-law value, ``T``
+the step's duration), as the equivalent cart force ``phi / (Gamma B0)`` over
+``max_force`` (0 for a controller without a sliding surface); the mean applied cart
+force; the mean cart acceleration of the measured state, ``delta x' / T``
+(:func:`crane_gym.envs.features.plant_features`). The default ``False`` keeps the
+observations the shipped agents were trained on.
+""",
+    "<REWARDS>": """\
+``reward=`` selects the reward (:mod:`crane_gym.envs.step_signals`); each is accrued
+per second of simulated time, so returns compare across control periods:
+
+* ``"tracking"``: the crane's reward (:class:`crane_gym.reward.QuadraticCost` of the
+  true state at the end of the step, unless ``reward_fn=`` replaced it) times the
+  control period.
+* ``"paper"``: the paper's criteria (eqs. 48-49) as :data:`crane_gym.costs.PAPER`:
+  at every substep ``-dt * sum_k w_k |s_k| / scale_k`` over the substep-start cart
+  error to the target, hook and payload sways, applied force and the controller's
+  ``xi``, plus ``-w / scale * |F_k - F_{k-1}|`` for the force variation; when a
+  constraint ends the episode, ``-H * (w_t + w_u * unfinished)`` with ``H`` the
+  ``episode_duration`` (an episode's cost, like the other terms, times the horizon).
+  An episode that reaches its horizon returns ``-H * costs.episode_cost(PAPER, ...)``
+  of its 1 kHz record (:func:`crane_gym.envs.step_signals.episode_return`).
+* a :class:`crane_gym.costs.CostPreset` whose terms accrue (``mae_*`` and ``mse_*`` of
+  position, hook, payload, force and xi, ``force_variation_rate``, ``terminated``,
+  ``unfinished``), the same way; e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``.
+* a callable ``reward(signals) -> float`` (``(N,)`` in the vector env), called once
+  per step with the step's :class:`~crane_gym.envs.step_signals.StepSignals`: the
+  substep times, true states, applied forces, ``xi`` and ``v``, which samples are
+  valid, the force before the step, the target, whether a constraint ended the
+  episode, its substeps so far, ``dt`` and the horizon.
+
+``baseline_subtracted=True`` subtracts the reward of the baseline alone (the
+neutral action: zero residual, or the default gains) run in lockstep on the same
+draws: a twin env whose generators are copies of this env's at every reset, seeded
+or not. The neutral action then earns exactly 0. Once the twin's episode has ended
+(a constraint), it contributes 0 until the next reset.
+""",
+}
+
+for _cls in (DPCraneResidualEnv, DPCraneTuningEnv):
+    if _cls.__doc__ is not None:  # None under python -OO
+        for _key, _text in _SHARED_SECTIONS.items():
+            _cls.__doc__ = _cls.__doc__.replace(f"    {_key}\n", textwrap.indent(_text, "    "))

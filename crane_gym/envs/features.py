@@ -7,7 +7,11 @@ Every function here works on ``(N, ...)`` arrays so the scalar envs in this pack
   observation, scaled and clipped into fixed bounds;
 * :func:`residual_force` - a residual action in ``[-1, 1]`` as a force [N];
 * :class:`TuningSpec` - the affine map from a tuning action in ``[-1, 1]^k`` to
-  gain values, its inverse for the observation, and the validation of both.
+  gain values, its inverse for the observation, and the validation of both;
+* :class:`ResidualChannel` - what a residual action acts on: the force, the
+  reference the controller tracks, or its reaching law;
+* :func:`plant_features` - the columns ``observe_plant=True`` appends, from which
+  the plant and the disturbance can be inferred.
 """
 
 from __future__ import annotations
@@ -17,15 +21,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..params import validate_positive
+
 __all__ = [
+    "ACCELERATION_SCALE",
     "DEFAULT_RANGES",
     "INTERNAL_BOUNDS",
     "INTERNAL_NAMES",
+    "PLANT_BOUNDS",
+    "PLANT_NAMES",
+    "RESIDUAL_MODES",
+    "SAFE_LIMITS",
+    "SAFE_RANGES",
     "W_SCALE",
     "XI_SCALE",
+    "ResidualChannel",
     "TuningSpec",
     "internal_features",
+    "plant_features",
+    "checked_flag",
     "residual_force",
+    "unchanged_force",
 ]
 
 #: Names of the appended observation columns (after the crane's 8).
@@ -49,9 +65,26 @@ DEFAULT_RANGES: dict[str, tuple[float, float]] = {
     "eta": (0.0, 60.0),
     "kp": (0.0, 400.0),  # cart PD [N/m], [0, 2 x default]
     "kd": (0.0, 400.0),  # [N s/m]
+    "surface_blend": (0.0, 1.0),  # F(sigma) between Table 3's F and the designed one
 }
-#: Lowest value each tunable may take (theta >= 2, gains >= 0).
+#: Lowest and highest value each tunable may take (theta >= 2, gains >= 0, sigma <= 1).
 _MINIMUM = {"theta": 2.0}
+_MAXIMUM = {"surface_blend": 1.0}
+
+#: Narrower ranges for the gains whose default range is unsafe on a plant the
+#: controller does not know: on a payload twice Table 2's (``m_p = 9`` kg, the
+#: controller designed on Table 2), NSSTC with ``theta`` above 3 drives the actuator
+#: into saturation and leaves a large, lasting payload sway, at every gamma of its
+#: default range (measured at the corners of both ranges on the paper's two cases by
+#: ``python -m tools.lever_table --safety``). Every corner of these ranges keeps
+#: the :data:`SAFE_LIMITS` (``tests/test_lever.py``). ``ranges="safe"`` selects them.
+SAFE_RANGES: dict[str, tuple[float, float]] = {
+    "theta": (2.0, 3.0),
+    "gamma": (1.0, 100.0),
+}
+#: What "safe" means above: the share of substeps at the actuator limit and the
+#: peak payload sway [rad] over the episode.
+SAFE_LIMITS = {"saturated_share": 0.01, "peak_payload": 0.2}
 
 
 def internal_features(xi, w, baseline_force, force_scale) -> np.ndarray:
@@ -111,6 +144,10 @@ class TuningSpec:
             raise ValueError(
                 f"unknown tunable(s) {unknown}; this controller allows {list(allowed)}"
             )
+        if isinstance(ranges, str):
+            if ranges != "safe":
+                raise ValueError(f'ranges must be a mapping or "safe", got {ranges!r}')
+            ranges = {n: SAFE_RANGES[n] for n in names if n in SAFE_RANGES}
         ranges = dict(ranges or {})
         extra = set(ranges) - set(names)
         if extra:
@@ -135,6 +172,9 @@ class TuningSpec:
             raise ValueError(f"ranges[{name!r}] must have low < high, got ({lo}, {hi})")
         if lo < minimum:
             raise ValueError(f"ranges[{name!r}] low must be >= {minimum}, got {lo}")
+        maximum = _MAXIMUM.get(name, np.inf)
+        if hi > maximum:
+            raise ValueError(f"ranges[{name!r}] high must be <= {maximum}, got {hi}")
         return lo, hi
 
     @property
@@ -158,3 +198,221 @@ class TuningSpec:
             n: float(np.clip(values[n], self.low[j], self.high[j]))
             for j, n in enumerate(self.names)
         }
+
+
+# Residual channels -------------------------------------------------------------------
+#: What a residual action acts on (``DPCraneResidualEnv(residual=...)``).
+RESIDUAL_MODES = ("force", "reference", "switching")
+
+
+#: Natural frequency [rad/s] of the critically damped approach of the reference
+#: offset to its goal (``ResidualChannel``, ``residual="reference"``).
+OFFSET_BANDWIDTH = 4.0
+
+
+class ResidualChannel:
+    """Where the residual action ``a`` in ``[-1, 1]`` (clipped, held over the step) of
+    ``N`` instances goes:
+
+    * ``"force"``: ``F_c = F_baseline + residual_scale * max_force * a``;
+    * ``"reference"``: the controller tracks ``X^d + [o, o', 0, 0, 0, 0]`` with the
+      offset's rate ``[o', o'', 0, 0, 0, 0]`` added to its feed-forward. The offset
+      ``o`` follows the goal ``max_offset * a`` [m] as a critically damped
+      second-order filter (:data:`OFFSET_BANDWIDTH`) whose speed and acceleration
+      are limited to ``max_offset_rate`` [m/s] and ``max_offset_acceleration``
+      [m/s^2], braking in time so that it never passes the goal (so ``|o| <=
+      max_offset``). Its velocity is continuous on purpose: a jump ``delta o'`` of
+      the reference's velocity would make the sliding variable jump by
+      ``Gamma_2 delta o'`` (480 per m/s with Table 3's surface), which the
+      switching law answers with a force spike;
+    * ``"switching"``: ``r = residual_scale * max_force * |Gamma B0| * a`` is added to
+      the reaching law, ``u_sw = (Gamma B)^-1 (v + r)`` (the sliding-mode
+      controllers); at rest that is the force bound of ``"force"``.
+
+    With ``a = 0`` every mode leaves the controller's force exactly as it is.
+    """
+
+    def __init__(
+        self,
+        mode: str,
+        controller,
+        num_envs: int,
+        force_scale,
+        dt: float,
+        residual_scale: float = 0.2,
+        max_offset: float = 0.5,
+        max_offset_rate: float = 1.0,
+        max_offset_acceleration: float = 2.0,
+    ):
+        if mode not in RESIDUAL_MODES:
+            raise ValueError(f"residual must be one of {RESIDUAL_MODES}, got {mode!r}")
+        for name, value in (
+            ("residual_scale", residual_scale),
+            ("max_offset", max_offset),
+            ("max_offset_rate", max_offset_rate),
+            ("max_offset_acceleration", max_offset_acceleration),
+        ):
+            validate_positive("DPCraneResidualEnv", name, value)
+        if mode == "switching" and not hasattr(controller, "set_reaching_offset"):
+            raise ValueError(
+                f'residual="switching" adds to a reaching law, which {controller.NAME!r} has '
+                "not; use a sliding-mode controller (ismc, mstc, nsstc) or another residual"
+            )
+        self.mode = mode
+        self.controller = controller
+        self.dt = float(dt)
+        self.max_residual = float(residual_scale) * force_scale
+        self.max_offset = float(max_offset)
+        self.max_offset_rate = float(max_offset_rate)
+        self.max_offset_acceleration = float(max_offset_acceleration)
+        if mode == "switching":
+            self.max_reaching = self.max_residual * abs(controller.gamma_b0)
+        n = int(num_envs)
+        self.residual = np.zeros(n)  # force residual [N] or reaching offset
+        self.offset = np.zeros(n)  # reference offset o [m]
+        self.offset_rate = np.zeros(n)  # o' [m/s]
+        self.goal = np.zeros(n)  # the offset's goal [m]
+
+    @property
+    def shapes_reference(self) -> bool:
+        return self.mode == "reference"
+
+    @staticmethod
+    def names_of(mode: str) -> tuple[str, ...]:
+        """The observation columns a channel of ``mode`` adds (the offset is state)."""
+        if mode == "reference":
+            return ("reference_offset_fraction", "reference_offset_rate_fraction")
+        return ()
+
+    @property
+    def extra_names(self) -> tuple[str, ...]:
+        return self.names_of(self.mode)
+
+    def reset(self, mask) -> None:
+        for arr in (self.residual, self.offset, self.offset_rate, self.goal):
+            arr[mask] = 0.0
+
+    def apply(self, actions, stepping):
+        """Hold ``(N, 1)`` actions of the ``stepping`` instances over the next step;
+        returns ``force_fn(baseline) -> applied force``."""
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if self.mode == "reference":
+            self.goal = np.where(stepping, a * self.max_offset, self.goal)
+            return unchanged_force
+        if self.mode == "switching":
+            r = a * self.max_reaching
+            self.residual = np.where(stepping, r, 0.0)
+            self.controller.set_reaching_offset(r[stepping], mask=stepping)
+            return unchanged_force
+        residual = a * self.max_residual
+        self.residual = np.where(stepping, residual, 0.0)
+        return lambda baseline: baseline + residual
+
+    def shaped(self, reference, rate, running):
+        """The reference and feed-forward the controller gets this substep; advances
+        the offset of the ``running`` instances by one substep."""
+        if not self.shapes_reference:
+            return reference, rate
+        o, o_rate = self.offset, self.offset_rate
+        error = self.goal - o
+        if not (error.any() or o_rate.any() or o.any()):
+            return reference, rate
+        acceleration = self._acceleration(error, o_rate)
+        shaped = np.array(reference, dtype=np.float64)
+        shaped[:, 0] += o
+        shaped[:, 1] += o_rate
+        feed_forward = np.zeros_like(shaped) if rate is None else np.array(rate, dtype=np.float64)
+        feed_forward[:, 0] += o_rate
+        feed_forward[:, 1] += acceleration
+        dt = self.dt  # constant acceleration over the substep
+        self.offset = np.where(running, o + dt * o_rate + 0.5 * dt * dt * acceleration, o)
+        self.offset_rate = np.where(running, o_rate + dt * acceleration, o_rate)
+        return shaped, feed_forward
+
+    def _acceleration(self, error, rate):
+        """``o''``: towards the speed ``min(max rate, w/2 |e|, sqrt(a_max |e|))`` in the
+        goal's direction (the last is the speed from which half the acceleration limit
+        still stops at the goal), with gain ``2 w`` and clipped to the limit; in the
+        linear zone that is ``o'' = w^2 e - 2 w o'``, critically damped."""
+        w, a_max = OFFSET_BANDWIDTH, self.max_offset_acceleration
+        distance = np.abs(error)
+        speed = np.minimum(np.minimum(self.max_offset_rate, 0.5 * w * distance),
+                           np.sqrt(a_max * distance))  # fmt: skip
+        return np.clip(2.0 * w * (np.sign(error) * speed - rate), -a_max, a_max)
+
+    def held(self, reference):
+        """The shaped reference now (what the observation evaluates the controller at)."""
+        if not (self.shapes_reference and (self.offset.any() or self.offset_rate.any())):
+            return reference
+        shaped = np.array(reference, dtype=np.float64)
+        shaped[:, 0] += self.offset
+        shaped[:, 1] += self.offset_rate
+        return shaped
+
+    def observation(self) -> np.ndarray:
+        """``(N, len(extra_names))`` columns."""
+        if self.shapes_reference:
+            return np.stack(
+                [self.offset / self.max_offset, self.offset_rate / self.max_offset_rate], axis=1
+            )
+        return np.zeros((self.offset.size, 0))
+
+    def info_rows(self) -> dict[str, np.ndarray]:
+        if self.mode == "reference":
+            return {
+                "reference_offset": self.offset.copy(),
+                "reference_offset_rate": self.offset_rate.copy(),
+                "offset_goal": self.goal.copy(),
+            }
+        if self.mode == "switching":
+            return {"reaching_offset": self.residual.copy()}
+        return {"residual_force": self.residual.copy()}
+
+
+def unchanged_force(baseline):
+    """The ``force_fn`` of a channel that leaves the controller's force as it is."""
+    return baseline
+
+
+def checked_flag(name: str, value) -> bool:
+    """``value`` if it is a bool, else ``ValueError`` naming ``name``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be a bool, got {value!r}")
+    return bool(value)
+
+
+# Plant observation -------------------------------------------------------------------
+#: The columns ``observe_plant=True`` appends.
+PLANT_NAMES = ("uncertainty_force_fraction", "mean_force_fraction", "cart_acceleration")
+#: The cart acceleration column is divided by this [m/s^2] (full Table 2 force
+#: accelerates the whole crane by 250 N / 66.5 kg = 3.8 m/s^2).
+ACCELERATION_SCALE = 5.0
+#: Symmetric bounds of those columns (values beyond are clipped).
+PLANT_BOUNDS = np.array([10.0, 1.0, 10.0], dtype=np.float32)
+
+
+def plant_features(
+    xi_end, xi_start, mean_reaching, duration, mean_force, velocity_change, gamma_b0, force_scale
+) -> np.ndarray:
+    """``(N, 3)`` plant columns of the last step (zero where ``duration`` is 0):
+
+    * the lumped uncertainty the integral surface saw, ``phi = (xi_end - xi_start) /
+      T - mean(v)`` (on the surface ``xi' = v + phi``), as an equivalent cart force
+      ``phi / (Gamma B0)`` over ``force_scale`` (0 without a sliding surface,
+      ``gamma_b0`` None);
+    * the mean applied cart force over ``force_scale``;
+    * the mean cart acceleration ``delta x' / T`` over :data:`ACCELERATION_SCALE`.
+    """
+    duration = np.asarray(duration, dtype=np.float64)
+    stepped = duration > 0.0
+    period = np.where(stepped, duration, 1.0)
+    out = np.zeros((duration.size, 3))
+    if gamma_b0 is not None:
+        phi = (np.asarray(xi_end) - xi_start) / period - mean_reaching
+        out[:, 0] = phi / gamma_b0 / force_scale
+    out[:, 1] = np.asarray(mean_force) / force_scale
+    out[:, 2] = np.asarray(velocity_change) / period / ACCELERATION_SCALE
+    out[~stepped] = 0.0
+    out[np.isnan(out)] = 0.0
+    bounds = PLANT_BOUNDS.astype(np.float64)
+    return np.minimum(np.maximum(out, -bounds), bounds)

@@ -17,15 +17,26 @@ resets, controller included.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from ..envs.controller_loop import check_controller, controller_info
-from ..envs.features import INTERNAL_BOUNDS, TuningSpec, internal_features, residual_force
+from ..envs.features import (
+    INTERNAL_BOUNDS,
+    PLANT_BOUNDS,
+    PLANT_NAMES,
+    ResidualChannel,
+    TuningSpec,
+    checked_flag,
+    internal_features,
+    plant_features,
+    unchanged_force,
+)
+from ..envs.step_signals import SubstepSignals, checked_rewards, resolve_reward
 from ..episodes import checked_actions, vector_info
-from ..params import validate_positive
 from ..protocols import Controller
 from .dp_crane import DPCraneVectorEnv
 
@@ -37,7 +48,9 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
 
     Subclasses define the action space, the extra observation columns
     (``extra_names``, ``_extra_observation``) and ``step``, which calls
-    :meth:`_run_step` with ``force_fn(baseline) -> applied``.
+    :meth:`_run_step` with ``force_fn(baseline) -> applied``, and end their
+    ``__init__`` with :meth:`_start_twin`. ``reward``, ``baseline_subtracted`` and
+    ``observe_plant`` are those of the scalar envs.
     """
 
     def __init__(
@@ -47,31 +60,96 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         controller: Controller,
         extra_names=(),
         action_size: int = 1,
+        reward="tracking",
+        baseline_subtracted: bool = False,
+        observe_plant: bool = False,
         **env_kwargs: Any,
     ):
         super().__init__(num_envs, **env_kwargs)
         self.controller = check_controller(controller, self.dt, self.num_envs)
-        self.extra_names = tuple(extra_names)
+        self.reward = reward
+        self._reward_fn = resolve_reward(reward)
+        self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
+        self.observe_plant = checked_flag("observe_plant", observe_plant)
+        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
         self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
         base = self.single_observation_space.high
-        extra = np.ones(len(self.extra_names), dtype=np.float32)
-        high = np.concatenate([base, INTERNAL_BOUNDS, extra]).astype(np.float32)
+        extra = np.ones(len(extra_names), dtype=np.float32)
+        plant = PLANT_BOUNDS if self.observe_plant else np.zeros(0, dtype=np.float32)
+        high = np.concatenate([base, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)
         self._set_spaces(spaces.Box(-high, high, dtype=np.float32))
         self._last_baseline = np.zeros(self.num_envs)
         self._last_applied = np.zeros(self.num_envs)
         self._pending_evaluation = None
         self._names = np.full(self.num_envs, controller.NAME, dtype=object)
+        self._signals = None
+        if self._reward_fn is not None or self.observe_plant:
+            self._signals = SubstepSignals(
+                self.num_envs, self.n_substeps, self.dt, controller, self.force_of_input
+            )
+            self.add_substep_listener(self._signals.on_vector_substep)
+        self._velocity_start = self._velocity_change = np.zeros(self.num_envs)
+        self._step_context = None  # (stepping, diverged) of the step being finished
+        self._twin = None
+        self._twin_running = np.zeros(self.num_envs, dtype=bool)
+        self._twin_rewards = np.zeros(self.num_envs)
+
+    def _start_twin(self) -> None:
+        """With ``baseline_subtracted``: a copy of this env, made before anything ran,
+        that runs the baseline alone in lockstep on the same draws."""
+        if self.baseline_subtracted:
+            twin = copy.deepcopy(self, {id(self.reward): self.reward})  # shared, not copied
+            twin.baseline_subtracted = False
+            twin.render_mode = None
+            self._twin = twin
 
     # Episode hooks ----------------------------------------------------------
+    def _reset_instances(self, mask: np.ndarray, targets=None, initial=None) -> None:
+        twin = self._twin
+        if twin is not None:  # before this env draws: the twin gets copies of its generators
+            if twin._rngs is None:
+                twin._rngs = [None] * self.num_envs
+            for i in np.flatnonzero(mask).tolist():
+                twin._rngs[i] = copy.deepcopy(self._rngs[i])
+        super()._reset_instances(mask, targets, initial)
+        if twin is not None:
+            twin._reset_instances(mask, targets, initial)
+            twin._twin_running[mask] = True
+
     def _on_reset(self, mask: np.ndarray) -> None:
         everyone = bool(mask.all())
         book = self.book
         self.controller.reset(book.measured, book.reference_state(), None if everyone else mask)
         self._last_baseline[mask] = 0.0
         self._last_applied[mask] = 0.0
+        self._velocity_change[mask] = 0.0
+        if self._signals is not None:
+            self._signals.restart(mask)
+
+    def _controller_reference(self, reference, rate, running):
+        """The reference and feed-forward the controller tracks this substep."""
+        return reference, rate
+
+    def _observed_reference(self, reference):
+        """The reference the observation evaluates the controller against."""
+        return reference
+
+    @property
+    def _reuses_evaluation(self) -> bool:
+        """Whether the observation's evaluation may serve the next first substep."""
+        return True
 
     # Stepping -------------------------------------------------------------
     def _run_step(self, force_fn, stepping: np.ndarray):
+        if self._twin is not None:
+            self._twin_rewards = self._twin._shadow_step(stepping)
+        self._velocity_start = self.book.measured[:, 1].copy()
+        if self._signals is not None:
+            self._signals.begin()
+        return self._run_period(stepping, self._substep_input(force_fn))
+
+    def _substep_input(self, force_fn):
+        """The integrator's per-substep callback: the controller on the measured state."""
         ctrl, actuator, nominal, book = (
             self.controller,
             self.actuator,
@@ -85,7 +163,8 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         # for the first substep unless something changed since (gains, a reset, ...).
         pending = self._pending_evaluation
         first = [
-            pending is not None
+            self._reuses_evaluation
+            and pending is not None
             and pending[0] is ctrl
             and pending[1] == ctrl.generation
             and pending[2] == book.version
@@ -96,11 +175,11 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             evaluation = pending[3] if first[0] else None
             first[0] = False
             if moving:
-                baseline = ctrl.compute(
-                    state, book.reference_state(t), book.reference_rate(t), evaluation=evaluation
-                )
+                reference, rate = book.reference_state(t), book.reference_rate(t)
             else:
-                baseline = ctrl.compute(state, step_reference, evaluation=evaluation)
+                reference, rate = step_reference, None
+            reference, rate = self._controller_reference(reference, rate, running)
+            baseline = ctrl.compute(state, reference, rate, evaluation=evaluation)
             applied = force_fn(baseline)
             # Record only running instances, as a scalar env stops at divergence.
             if running.all():
@@ -111,24 +190,83 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
             # The controller's trig of this (true) state serves the integrator's first stage.
             return actuator.input_from_force(nominal, applied, state[:, 1]), ctrl.trig
 
-        return self._run_period(stepping, substep_input)
+        return substep_input
+
+    def _finish_step(self, stepping: np.ndarray, diverged: np.ndarray):
+        if self._signals is not None:
+            self._signals.end()
+        change = self.book.measured[:, 1] - self._velocity_start
+        self._velocity_change = np.where(stepping, change, self._velocity_change)
+        self._step_context = (stepping, diverged)
+        return super()._finish_step(stepping, diverged)
+
+    def _shadow_step(self, stepping: np.ndarray) -> np.ndarray:
+        """The twin's step: the baseline alone on the instances that step and whose
+        twin episode runs; returns its ``(N,)`` rewards (0 elsewhere)."""
+        active = stepping & self._twin_running
+        if not active.any():
+            return np.zeros(self.num_envs)
+        if self._signals is not None:
+            self._signals.begin()
+        with np.errstate(over="ignore", invalid="ignore"):
+            diverged = self._integrate(active, self._substep_input(unchanged_force), None)
+        if self._signals is not None:
+            self._signals.end()
+        reasons, terminated, truncated = self.book.outcome(
+            active, diverged, self.max_episode_steps
+        )
+        rewards = np.where(active, self._own_rewards(terminated), 0.0)
+        self._twin_running &= ~(terminated | truncated)
+        return rewards
 
     def step_with(self, input_fn):
         raise NotImplementedError(
             f"{type(self).__name__} runs its own controller; use step(actions)"
         )
 
-    # Observation and info ---------------------------------------------------
+    # Reward, observation and info ---------------------------------------------
+    def _rewards(self) -> np.ndarray:
+        stepping, diverged = self._step_context
+        reasons = self.constraints.reasons(self.book.state, diverged)
+        rewards = self._own_rewards(stepping & (reasons != ""))
+        if self._twin is not None:
+            rewards = rewards - self._twin_rewards
+        return rewards
+
+    def _own_rewards(self, terminated: np.ndarray) -> np.ndarray:
+        """This step's rewards (see ``reward=``), before a baseline is subtracted."""
+        if self._reward_fn is None:
+            return self.book.rewards() * self.control_period
+        target, horizon = self.book.reference.target, self.episode_duration
+        signals = self._signals.signals(terminated, target, horizon)
+        return checked_rewards(self._reward_fn(signals), self.num_envs)
+
     def _observations(self) -> np.ndarray:
         crane_obs = super()._observations()
         book, c = self.book, self.controller
-        ev = c.evaluate(book.measured, book.reference_state(), book.reference_rate(book.time))
+        reference = self._observed_reference(book.reference_state())
+        ev = c.evaluate(book.measured, reference, book.reference_rate(book.time))
         self._pending_evaluation = (c, c.generation, book.version, ev)
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
+        if self.observe_plant:
+            parts.append(self._plant_observation(ev.xi).astype(np.float32))
         out = np.concatenate(parts, axis=1).astype(np.float32)
         space = self.single_observation_space
         return np.minimum(np.maximum(out, space.low), space.high)  # np.clip, faster
+
+    def _plant_observation(self, xi_end) -> np.ndarray:
+        summary = self._signals.summary
+        return plant_features(
+            xi_end,
+            summary["xi_start"],
+            summary["mean_reaching"],
+            summary["duration"],
+            summary["mean_force"],
+            self._velocity_change,
+            getattr(self.controller, "gamma_b0", None),
+            self.book.force_scale,
+        )
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros((self.num_envs, 0), dtype=np.float32)
@@ -148,26 +286,63 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
 
 
 class DPCraneResidualVectorEnv(ControllerLoopVectorEnv):
-    """``N`` :class:`~crane_gym.envs.DPCraneResidualEnv` envs: the agent adds a held
-    residual ``residual_scale * max_force * a`` to the controller's force (same docs)."""
+    """``N`` :class:`~crane_gym.envs.DPCraneResidualEnv` envs: the agent's held residual
+    acts on the force, the reference or the reaching law (same docs and validation)."""
 
-    def __init__(self, num_envs: int = 1, *, residual_scale: float = 0.2, **kwargs: Any):
-        validate_positive("DPCraneResidualEnv", "residual_scale", residual_scale)
-        super().__init__(num_envs, **kwargs)
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        controller: Controller,
+        residual_scale: float = 0.2,
+        residual: str = "force",
+        max_offset: float = 0.5,
+        max_offset_rate: float = 1.0,
+        max_offset_acceleration: float = 2.0,
+        **kwargs: Any,
+    ):
+        kwargs["extra_names"] = ResidualChannel.names_of(residual)
+        super().__init__(num_envs, controller=controller, **kwargs)
+        self.channel = ResidualChannel(
+            residual, self.controller, self.num_envs, self.force_scale, self.dt,
+            residual_scale, max_offset, max_offset_rate, max_offset_acceleration,
+        )  # fmt: skip
+        self.residual = residual
         self.residual_scale = float(residual_scale)
-        self.max_residual = self.residual_scale * self.force_scale
-        self._residual = np.zeros(self.num_envs)
+        self.max_residual = self.channel.max_residual
+        self._stepped_rows = self.channel.info_rows()
+        self._start_twin()
+
+    def _on_reset(self, mask: np.ndarray) -> None:
+        super()._on_reset(mask)
+        self.channel.reset(mask)
+
+    def _controller_reference(self, reference, rate, running):
+        return self.channel.shaped(reference, rate, running)
+
+    def _observed_reference(self, reference):
+        return self.channel.held(reference)
+
+    @property
+    def _reuses_evaluation(self) -> bool:
+        return not self.channel.shapes_reference  # the offset's rate enters the next one
+
+    def _extra_observation(self) -> np.ndarray:
+        return self.channel.observation().astype(np.float32)
 
     def step(self, actions):
         stepping = self._begin_step()
         a = checked_actions(actions, self.num_envs, 1, stepping)
-        residual = residual_force(a, self.max_residual)
-        self._residual = np.where(stepping, residual, 0.0)
-        return self._run_step(lambda f: f + residual, stepping)
+        force_fn = self.channel.apply(a, stepping)
+        # The step info reports what was held over the step (zero where nothing stepped).
+        self._stepped_rows = {
+            k: np.where(stepping, v, 0.0) for k, v in self.channel.info_rows().items()
+        }
+        return self._run_step(force_fn, stepping)
 
     def _extra_info(self, stepped: bool) -> dict[str, np.ndarray]:
         # Step infos only (reset infos have none), as the scalar env.
-        return {"residual_force": self._residual} if stepped else {}
+        return self._stepped_rows if stepped else {}
 
 
 class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
@@ -181,16 +356,29 @@ class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
         controller: Controller,
         tunables=("theta", "gamma"),
         ranges=None,
+        reward="paper",
         **kwargs,
     ):
         tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
         extra = [f"{n}_fraction" for n in tuning.names]
         super().__init__(
-            num_envs, controller=controller, extra_names=extra, action_size=tuning.size, **kwargs
+            num_envs,
+            controller=controller,
+            extra_names=extra,
+            action_size=tuning.size,
+            reward=reward,
+            **kwargs,
         )
         self.tuning = tuning
         defaults = {n: getattr(self.controller.params, n) for n in tuning.names}
         self.default_gains = tuning.clip(defaults)
+        self._start_twin()
+
+    @property
+    def default_action(self) -> np.ndarray:
+        """``(N, k)`` actions that map (up to rounding) onto :attr:`default_gains`."""
+        gains = {n: np.full(self.num_envs, v) for n, v in self.default_gains.items()}
+        return self.tuning.normalized(gains).astype(np.float32)
 
     def _on_reset(self, mask: np.ndarray) -> None:
         super()._on_reset(mask)
@@ -205,4 +393,4 @@ class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
         a = checked_actions(actions, self.num_envs, self.tuning.size, stepping)
         values = self.tuning.values(a)
         self.controller.set_tunables(mask=stepping, **{n: v[stepping] for n, v in values.items()})
-        return self._run_step(lambda f: f, stepping)
+        return self._run_step(unchanged_force, stepping)

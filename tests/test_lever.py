@@ -1,0 +1,395 @@
+"""The learning tasks' levers: selectable rewards, the residual channels, the surface
+schedule, safe ranges and the plant observation (crane_gym/envs/controller_loop.py,
+crane_gym/envs/step_signals.py, crane_gym/envs/features.py)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import crane_gym  # noqa: F401  (registers the ids)
+from baselines import make_controller
+from baselines.design import designed_surface
+from baselines.envs import make_tuning_env, make_tuning_vector
+from baselines.params import TABLE3_STATE_FEEDBACK
+from crane_gym import TABLE2, costs, physics
+from crane_gym.envs import PAPER_NONZERO_STATE, PAPER_ZERO_STATE, DPCraneTuningEnv
+from crane_gym.envs.features import (
+    ACCELERATION_SCALE,
+    DEFAULT_RANGES,
+    SAFE_LIMITS,
+    SAFE_RANGES,
+    TuningSpec,
+)
+from crane_gym.envs.step_signals import PresetReward, StepSignals, episode_return
+from crane_gym.protocols import Capability
+from crane_gym.recording import EpisodeRecorder, run_batch
+from tools import lever_table
+
+ZERO = {"initial_state": list(PAPER_ZERO_STATE), "target": 1.0}
+NONZERO = {"initial_state": list(PAPER_NONZERO_STATE), "target": 1.0}
+
+
+def _vector(env_id, num_envs, **kwargs):
+    return gym.make_vec(
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+    ).unwrapped
+
+
+def _scalar_episode(env, actions, options, seed=0):
+    """Run one episode of a scalar env recording every substep; returns the return, the
+    trajectory and whether it terminated."""
+    ctrl = env.unwrapped.controller
+    recorder = EpisodeRecorder(env.unwrapped, internals=lambda: {"xi": ctrl.xi})
+    env.reset(seed=seed, options=options)
+    total, k, terminated, truncated = 0.0, 0, False, False
+    while not (terminated or truncated):
+        _, r, terminated, truncated, _ = env.step(actions(k))
+        total += r
+        k += 1
+    recorder.close()
+    return total, recorder.trajectory(options["target"], terminated), terminated
+
+
+# Rewards ----------------------------------------------------------------------------
+def test_tracking_return_is_per_second_and_compares_across_control_periods():
+    """Before the per-second accrual NSSTC scored about 50 times more at 1 ms than at
+    50 ms; now both are the same integral of the cost, sampled differently."""
+    returns = {}
+    for period in (0.001, 0.05):
+        env = gym.make("DPCraneResidual-v0", control_period=period, episode_duration=3.0)
+        returns[period], _, _ = _scalar_episode(env, lambda k: np.zeros(1), ZERO)
+    assert returns[0.001] == pytest.approx(returns[0.05], rel=0.05)
+    assert returns[0.001] < 0
+
+
+def _sway_residual(k):
+    return np.array([0.6 * np.sin(0.05 * k)], dtype=np.float32)
+
+
+def test_paper_return_equals_minus_horizon_times_the_episode_cost_of_the_1khz_record():
+    env = gym.make("DPCraneResidual-v0", reward="paper")
+    horizon = env.unwrapped.episode_duration
+    total, traj, terminated = _scalar_episode(env, _sway_residual, NONZERO)
+    assert not terminated
+    assert traj.t.size == env.unwrapped.max_substeps
+    cost = costs.episode_cost(costs.PAPER, traj, horizon)
+    assert total == pytest.approx(-horizon * cost, rel=1e-9)
+    assert total == pytest.approx(
+        episode_return(costs.PAPER, costs.cost_metrics(traj, horizon), horizon), rel=1e-9
+    )
+
+
+def test_paper_return_of_the_vector_env_equals_the_episode_cost_of_its_record():
+    env = make_tuning_vector(2, scenario="paper-nonzero")
+    assert env.reward == "paper"
+    actions = np.array([[-1.0, 1.0], [1.0, -1.0]])
+    record, returns = run_batch(
+        env, [3, 3], lambda obs: actions, internals=lambda: {"xi": env.controller.xi}
+    )
+    for i in range(2):
+        cost = costs.episode_cost(costs.PAPER, record.trajectory(i), env.episode_duration)
+        assert returns[i] == pytest.approx(-env.episode_duration * cost, rel=1e-9)
+    assert returns[0] != returns[1]
+
+
+def test_a_terminated_episode_pays_the_stop_penalty_over_the_horizon():
+    env = gym.make(
+        "DPCraneResidual-v0", reward="paper", max_force=2500.0, residual_scale=1.0,
+        rail_limits=(-1.0, 1.5),
+    )  # fmt: skip
+    horizon = env.unwrapped.episode_duration
+    total, traj, terminated = _scalar_episode(env, lambda k: np.ones(1), ZERO)
+    assert terminated
+    metrics = costs.cost_metrics(traj, horizon)
+    assert 0.0 < metrics["unfinished"] < 1.0
+    expected = episode_return(costs.PAPER, metrics, horizon)
+    assert total == pytest.approx(expected, rel=1e-9)
+    parts = costs.PAPER.contributions(metrics)
+    stop = horizon * (parts["terminated"] + parts["unfinished"])
+    assert stop >= horizon * costs.PAPER.weights["terminated"] > 0.0
+    assert total < -stop  # the measured terms come on top
+
+
+def test_a_reward_callable_gets_the_steps_substep_signals():
+    seen = []
+
+    def reward(signals: StepSignals):
+        seen.append((signals.state.shape, signals.active.all(), signals.dt))
+        return PresetReward(costs.PAPER)(signals)
+
+    mine = gym.make("DPCraneTuning-v0", reward=reward, scenario="paper-zero")
+    paper = gym.make("DPCraneTuning-v0", scenario="paper-zero")
+    mine.reset(seed=1)
+    paper.reset(seed=1)
+    for _ in range(20):
+        a = np.array([0.3, -0.2], dtype=np.float32)
+        assert mine.step(a)[1] == paper.step(a)[1]
+    assert seen[0] == ((1, 10, 6), True, 0.001) and len(seen) == 20
+
+
+def test_bad_rewards_are_refused_with_clear_errors():
+    with pytest.raises(ValueError, match="reward must be one of"):
+        gym.make("DPCraneResidual-v0", reward="bogus")
+    with pytest.raises(ValueError, match="reward must be one of"):
+        gym.make("DPCraneResidual-v0", reward=3)
+    with pytest.raises(ValueError, match="cannot be accrued"):
+        gym.make(
+            "DPCraneResidual-v0",
+            reward=costs.PAPER.replace(
+                weights={"settling_time": 1.0}, scales={"settling_time": 1.0}
+            ),
+        )
+    env = gym.make("DPCraneResidual-v0", reward=lambda s: np.zeros(3))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(1))
+    with pytest.raises(ValueError, match="bool"):
+        gym.make("DPCraneResidual-v0", baseline_subtracted=1)
+
+
+def test_default_rewards_of_the_registered_ids():
+    assert gym.make("DPCraneTuning-v0").unwrapped.reward == "paper"
+    assert gym.make("DPCraneResidual-v0").unwrapped.reward == "tracking"
+    assert _vector("DPCraneTuning-v0", 2).reward == "paper"
+    assert _vector("DPCraneResidual-v0", 2).reward == "tracking"
+
+
+def test_a_preset_with_the_xi_term_dropped_ignores_the_sliding_variable():
+    preset = costs.PAPER.replace(weights={"mae_xi": 0.0})
+    kwargs = {"scenario": "paper-zero"}
+    full, dropped = (gym.make("DPCraneResidual-v0", reward=r, **kwargs) for r in ("paper", preset))
+    full.reset(seed=0)
+    dropped.reset(seed=0)
+    for _ in range(30):
+        r_full, r_dropped = full.step(np.zeros(1))[1], dropped.step(np.zeros(1))[1]
+    assert r_dropped > r_full  # the xi term is a cost: without it the reward is higher
+
+
+# Baseline subtraction -------------------------------------------------------------
+NEUTRAL_CASES = [
+    ("DPCraneResidual-v0", {"residual": "force"}),
+    ("DPCraneResidual-v0", {"residual": "reference", "reward": "paper"}),
+    ("DPCraneResidual-v0", {"residual": "switching"}),
+    ("DPCraneTuning-v0", {"tunables": ("theta", "lambda2", "surface_blend")}),
+]
+
+
+def _neutral(env, size):
+    return getattr(env, "default_action", np.zeros(size, dtype=np.float32))
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), NEUTRAL_CASES)
+def test_baseline_subtracted_reward_is_exactly_zero_for_the_neutral_action(env_id, kwargs):
+    env = gym.make(env_id, baseline_subtracted=True, episode_duration=0.3, **kwargs).unwrapped
+    action = _neutral(env, 1)
+    if env_id == "DPCraneTuning-v0":  # the neutral action maps onto the defaults exactly
+        values = env.tuning.values(action[None])
+        assert {n: float(v[0]) for n, v in values.items()} == env.default_gains
+    for seed in (0, 1, None, None):  # seeded and unseeded resets
+        env.reset(seed=seed)
+        done = False
+        while not done:
+            _, r, terminated, truncated, _ = env.step(action)
+            assert r == 0.0
+            done = terminated or truncated
+    env.reset(seed=2)
+    rewards = [env.step(np.full(action.shape, 0.9, np.float32))[1] for _ in range(20)]
+    assert np.abs(rewards).max() > 0.0
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), NEUTRAL_CASES)
+def test_vector_baseline_subtracted_reward_is_exactly_zero_through_autoresets(env_id, kwargs):
+    env = _vector(env_id, 3, baseline_subtracted=True, episode_duration=0.3, **kwargs)
+    action = np.broadcast_to(_neutral(env, (3, 1)), (3, env.single_action_space.shape[0]))
+    for seed in (0, None):
+        env.reset(seed=seed)
+        ends = 0
+        for _ in range(70):  # 30 steps per episode: autoresets included
+            _, r, terminated, truncated, _ = env.step(action)
+            assert (r == 0.0).all()
+            ends += int((terminated | truncated).sum())
+        assert ends >= 6
+
+
+def test_the_twin_follows_unseeded_resets_of_its_env():
+    """Unseeded resets draw new starts; the twin starts where its env starts."""
+    env = gym.make("DPCraneResidual-v0", baseline_subtracted=True).unwrapped
+    env.reset(seed=4)
+    starts = []
+    for _ in range(3):
+        env.reset()
+        np.testing.assert_array_equal(env._twin.state, env.state)
+        starts.append(env.state)
+    assert not np.array_equal(starts[0], starts[1])
+
+
+# The residual channels ---------------------------------------------------------------
+def test_reference_offset_is_smooth_and_bounded_and_the_task_is_unchanged():
+    env = gym.make(
+        "DPCraneResidual-v0", residual="reference", scenario="paper-zero", reward="paper"
+    ).unwrapped
+    env.reset(seed=0)
+    ch = env.channel
+    rng = np.random.default_rng(0)
+    offsets, rates, xis = [], [], []
+    a = np.ones(1)
+    for k in range(400):
+        if k % 40 == 0:
+            a = np.sign(rng.uniform(-1, 1, 1))
+        obs, _, _, _, info = env.step(a)
+        c = info["controller"]
+        offsets.append(c["reference_offset"])
+        rates.append(c["reference_offset_rate"])
+        xis.append(c["xi"])
+        np.testing.assert_allclose(obs[11:13], [ch.offset[0] / 0.5, ch.offset_rate[0] / 1.0],
+                                   rtol=1e-6)  # fmt: skip
+    offsets, rates = np.array(offsets), np.array(rates)
+    assert np.abs(offsets).max() <= ch.max_offset
+    assert np.abs(rates).max() <= ch.max_offset_rate + 1e-12
+    period = env.control_period
+    assert np.abs(np.diff(rates)).max() <= ch.max_offset_acceleration * period + 1e-12
+    assert np.abs(xis).max() < 50.0  # a continuous reference velocity: no sliding-variable jump
+    # Holding the goal: the cart settles at target + offset; the task's error says so.
+    for _ in range(900):
+        obs, *_ = env.step(np.ones(1))
+    assert ch.offset[0] == pytest.approx(0.5, abs=1e-6)
+    assert env.state[0] == pytest.approx(1.5, abs=0.05)
+    assert obs[0] == pytest.approx(env.state[0] - 1.0, abs=1e-6)
+
+
+def test_switching_residual_enters_the_reaching_law():
+    ctrl = make_controller("nsstc")
+    state = np.array([[0.1, 0.2, 0.03, -0.1, 0.02, 0.05]])
+    ref = np.array([[1.0, 0, 0, 0, 0, 0]])
+    ctrl.reset(np.zeros((1, 6)), ref)
+    plain = ctrl.evaluate(state, ref)
+    ctrl.set_reaching_offset(7.5)
+    shifted = ctrl.evaluate(state, ref)
+    assert shifted.reaching[0] == pytest.approx(plain.reaching[0] + 7.5, rel=1e-12)
+    assert shifted.u_sw[0] * shifted.gamma_b[0] == pytest.approx(shifted.reaching[0], rel=1e-12)
+    assert shifted.u_eq[0] == plain.u_eq[0]
+    with pytest.raises(ValueError, match="finite"):
+        ctrl.set_reaching_offset(np.nan)
+    ctrl.reset(np.zeros((1, 6)), ref)
+    assert ctrl.reaching_offset[0] == 0.0
+    env = gym.make("DPCraneResidual-v0", residual="switching", residual_scale=0.1).unwrapped
+    env.reset(seed=0)
+    info = env.step(np.array([0.5]))[4]
+    bound = 0.1 * 250.0 * abs(env.controller.gamma_b0)
+    assert info["controller"]["reaching_offset"] == pytest.approx(0.5 * bound)
+    for name in ("lqr", "pd"):
+        with pytest.raises(ValueError, match="reaching law"):
+            gym.make("DPCraneResidual-v0", baseline=name, residual="switching")
+    with pytest.raises(ValueError, match="residual must be one of"):
+        gym.make("DPCraneResidual-v0", residual="voltage")
+    with pytest.raises(ValueError, match="max_offset"):
+        gym.make("DPCraneResidual-v0", residual="reference", max_offset=0.0)
+
+
+# The surface schedule -----------------------------------------------------------------
+def test_the_surface_blend_is_hurwitz_over_its_whole_range():
+    A_lin, B0 = physics.linearize(TABLE2)
+    F_table3 = np.array(TABLE3_STATE_FEEDBACK)
+    F_designed = np.array(designed_surface(TABLE2).F)
+    low, high = DEFAULT_RANGES["surface_blend"]
+    for sigma in np.linspace(low, high, 1001):
+        F = (1.0 - sigma) * F_table3 + sigma * F_designed
+        assert np.linalg.eigvals(A_lin - np.outer(B0, F)).real.max() < -0.1
+
+
+@pytest.mark.parametrize("name", ["ismc", "mstc", "nsstc"])
+def test_the_surface_blend_interpolates_the_state_feedback_per_instance(name):
+    rng = np.random.default_rng(0)
+    states = rng.normal(0, [0.3, 0.2, 0.05, 0.1, 0.05, 0.1], (3, 6))
+    ref = np.tile([1.0, 0, 0, 0, 0, 0], (3, 1))
+    blended = make_controller(name, num_envs=3)
+    blended.reset(states, ref)
+    blended.set_tunables(surface_blend=np.array([0.0, 1.0, 0.25]))
+    table3, designed = make_controller(name), make_controller(name, surface="designed")
+    for i, other in enumerate((table3, designed)):  # sigma = 0, then 1
+        other.reset(states[i : i + 1], ref[:1])
+        want = other.evaluate(states[i : i + 1], ref[:1]).force[0]
+        assert blended.evaluate(states, ref).force[i] == pytest.approx(want, rel=1e-12, abs=1e-12)
+    F = blended.state_feedback
+    np.testing.assert_allclose(F[2], 0.75 * F[0] + 0.25 * F[1], rtol=1e-12)
+    with pytest.raises(ValueError, match="surface_blend"):
+        blended.set_tunables(surface_blend=1.5)
+    with pytest.raises(ValueError, match="<= 1"):
+        TuningSpec.build(blended.TUNABLES, ("surface_blend",), {"surface_blend": (0.0, 2.0)})
+
+
+# Safe ranges -------------------------------------------------------------------------
+def test_the_safe_ranges_keep_the_heavy_payload_bounded_and_the_default_ones_do_not():
+    (lo, hi), gammas = SAFE_RANGES["theta"], SAFE_RANGES["gamma"]
+    rows = lever_table.safety_rows(thetas=(lo, hi, DEFAULT_RANGES["theta"][1]), gammas=gammas)
+
+    def safe(r):
+        return not r["reason"] and all(r[k] <= v for k, v in SAFE_LIMITS.items())
+
+    inside = [r for r in rows if lo <= r["theta"] <= hi]
+    assert len(inside) == 8 and all(safe(r) for r in inside)
+    assert not any(safe(r) for r in rows if r["theta"] > hi)
+    spec = TuningSpec.build(("theta", "gamma", "lambda1"), ("theta", "lambda1"), "safe")
+    assert spec.low.tolist() == [2.0, 0.0] and spec.high.tolist() == [3.0, 60.0]
+    with pytest.raises(ValueError, match='"safe"'):
+        TuningSpec.build(("theta",), ("theta",), "unsafe")
+    assert make_tuning_env(ranges="safe").tuning.high[0] == 3.0
+
+
+# The plant observation ------------------------------------------------------------------
+class _ConstantForce:
+    capabilities = (Capability.TIME_ONLY,)
+
+    def __init__(self, value):
+        self.value = value
+
+    def force(self, t):
+        return self.value if isinstance(t, float) else np.full(np.shape(t), self.value)
+
+
+def test_the_plant_columns_reveal_a_constant_matched_disturbance():
+    env = gym.make(
+        "DPCraneResidual-v0",
+        scenario="paper-zero",
+        perturbed=False,
+        matched_disturbance=_ConstantForce(-20.0),
+        observe_plant=True,
+    ).unwrapped
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.shape == (14,)
+    assert env.observation_names[-3:] == (
+        "uncertainty_force_fraction", "mean_force_fraction", "cart_acceleration"
+    )  # fmt: skip
+    np.testing.assert_array_equal(obs[-3:], 0.0)  # nothing stepped yet
+    estimates = []
+    forces = []
+    env.add_substep_listener(lambda s, u, t, d: forces.append(u))
+    for _ in range(300):
+        v0 = env.measured_state[1]
+        forces.clear()
+        obs, *_ = env.step(np.zeros(1))
+        estimates.append(obs[-3] * 250.0)
+        assert obs[-2] == pytest.approx(np.mean(forces) / 250.0, rel=1e-5, abs=1e-7)
+        accel = (env.measured_state[1] - v0) / env.control_period / ACCELERATION_SCALE
+        assert obs[-1] == pytest.approx(accel, rel=1e-5, abs=1e-7)
+    assert np.mean(estimates[100:]) == pytest.approx(-20.0, rel=0.02)
+    classical = gym.make("DPCraneResidual-v0", baseline="lqr", observe_plant=True)
+    classical.reset(seed=0)
+    assert classical.step(np.zeros(1))[0][-3] == 0.0  # no sliding surface: no estimate
+
+
+def test_observe_plant_is_off_by_default_so_the_shipped_observations_stay_valid():
+    assert gym.make("DPCraneResidual-v0").observation_space.shape == (11,)
+    assert gym.make("DPCraneTuning-v0").observation_space.shape == (13,)
+    assert gym.make("DPCraneTuning-v0", observe_plant=True).observation_space.shape == (16,)
+
+
+# The lever table in the docstring --------------------------------------------------------
+def test_the_docstring_lever_table_is_what_the_command_computes():
+    doc = DPCraneTuningEnv.__doc__
+    assert lever_table.BEGIN in doc, "run: python -m tools.lever_table"
+    assert lever_table.docstring_table(doc) == lever_table.lever_table(), (
+        "stale: run python -m tools.lever_table"
+    )
