@@ -18,7 +18,14 @@ from crane_gym.vector.controller_loop import DPCraneResidualVectorEnv, DPCraneTu
 
 from .registry import make_controller
 
-__all__ = ["make_residual_env", "make_residual_vector", "make_tuning_env", "make_tuning_vector"]
+__all__ = [
+    "LOOP_KEYWORDS",
+    "RESIDUAL_KEYWORDS",
+    "make_residual_env",
+    "make_residual_vector",
+    "make_tuning_env",
+    "make_tuning_vector",
+]
 
 
 def _controller(owner: str, baseline, controller_kwargs, config: CraneConfig, num_envs: int):
@@ -40,6 +47,18 @@ def _controller(owner: str, baseline, controller_kwargs, config: CraneConfig, nu
     )
 
 
+#: The keywords of the controller-loop envs themselves (the rest are the crane's).
+LOOP_KEYWORDS = ("reward", "baseline_subtracted", "observe_plant")
+RESIDUAL_KEYWORDS = (
+    "residual", "max_offset", "max_offset_rate", "max_offset_acceleration", *LOOP_KEYWORDS,
+)  # fmt: skip
+
+
+def _split(env_kwargs: dict, names) -> dict:
+    """Remove the env's own keywords ``names`` from ``env_kwargs``; returns them."""
+    return {k: env_kwargs.pop(k) for k in names if k in env_kwargs}
+
+
 def _crane(owner: str, env_kwargs: dict) -> DPCraneEnv:
     params = env_kwargs.pop("params", TABLE2)
     CraneConfig.from_named_kwargs(
@@ -52,33 +71,16 @@ def make_residual_env(
     baseline: str | Controller = "nsstc",
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
-    *,
-    residual: str = "force",
-    max_offset: float = 0.5,
-    max_offset_rate: float = 1.0,
-    max_offset_acceleration: float = 2.0,
-    reward="tracking",
-    baseline_subtracted: bool = False,
-    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneResidualEnv:
     """``DPCraneResidual-v0``: a ``DPCraneEnv(**env_kwargs)`` under ``baseline`` (a name of
-    :data:`baselines.CONTROLLERS`; ``controller_kwargs`` override its parameters); the
-    other arguments are :class:`~crane_gym.envs.DPCraneResidualEnv`'s."""
+    :data:`baselines.CONTROLLERS`; ``controller_kwargs`` override its parameters).
+    :data:`RESIDUAL_KEYWORDS` (``residual=``, ``reward=``, ...) go to
+    :class:`~crane_gym.envs.DPCraneResidualEnv`."""
+    loop = _split(env_kwargs, RESIDUAL_KEYWORDS)
     crane = _crane("make_residual_env", env_kwargs)
     controller = _controller("make_residual_env", baseline, controller_kwargs, crane.config, 1)
-    return DPCraneResidualEnv(
-        crane,
-        controller,
-        residual_scale=residual_scale,
-        residual=residual,
-        max_offset=max_offset,
-        max_offset_rate=max_offset_rate,
-        max_offset_acceleration=max_offset_acceleration,
-        reward=reward,
-        baseline_subtracted=baseline_subtracted,
-        observe_plant=observe_plant,
-    )
+    return DPCraneResidualEnv(crane, controller, residual_scale=residual_scale, **loop)
 
 
 def make_tuning_env(
@@ -86,36 +88,22 @@ def make_tuning_env(
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
-    *,
-    reward="paper",
-    baseline_subtracted: bool = False,
-    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneTuningEnv:
     """``DPCraneTuning-v0``: a ``DPCraneEnv(**env_kwargs)`` whose ``baseline``
-    controller's ``tunables`` the agent sets each step; the other arguments are
-    :class:`~crane_gym.envs.DPCraneTuningEnv`'s."""
+    controller's ``tunables`` the agent sets each step; :data:`LOOP_KEYWORDS`
+    (``reward=``, ...) go to :class:`~crane_gym.envs.DPCraneTuningEnv`."""
+    loop = _split(env_kwargs, LOOP_KEYWORDS)
     crane = _crane("make_tuning_env", env_kwargs)
     controller = _controller("make_tuning_env", baseline, controller_kwargs, crane.config, 1)
-    return DPCraneTuningEnv(
-        crane,
-        controller,
-        tunables=tunables,
-        ranges=ranges,
-        reward=reward,
-        baseline_subtracted=baseline_subtracted,
-        observe_plant=observe_plant,
-    )
+    return DPCraneTuningEnv(crane, controller, tunables=tunables, ranges=ranges, **loop)
 
 
-def _vector_config(owner: str, env_kwargs: dict) -> CraneConfig:
+def _vector_config(owner: str, env_kwargs: dict, own=()) -> CraneConfig:
     params = env_kwargs.get("params", TABLE2)
     first = params if not isinstance(params, (list, tuple)) else params[0]
-    crane_kwargs = {
-        k: v
-        for k, v in env_kwargs.items()
-        if k not in ("params", "render_mode", "autoreset_mode", "max_episode_steps")
-    }
+    skip = ("params", "render_mode", "autoreset_mode", "max_episode_steps", *own)
+    crane_kwargs = {k: v for k, v in env_kwargs.items() if k not in skip}
     return CraneConfig.from_named_kwargs(owner, first, crane_kwargs)
 
 
@@ -124,31 +112,13 @@ def make_residual_vector(
     baseline: str | Controller = "nsstc",
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
-    *,
-    residual: str = "force",
-    max_offset: float = 0.5,
-    max_offset_rate: float = 1.0,
-    max_offset_acceleration: float = 2.0,
-    reward="tracking",
-    baseline_subtracted: bool = False,
-    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneResidualVectorEnv:
     """``vector_entry_point`` of ``DPCraneResidual-v0`` (kwargs as :func:`make_residual_env`)."""
-    config = _vector_config("make_residual_vector", env_kwargs)
+    config = _vector_config("make_residual_vector", env_kwargs, RESIDUAL_KEYWORDS)
     controller = _controller("make_residual_vector", baseline, controller_kwargs, config, num_envs)
     return DPCraneResidualVectorEnv(
-        num_envs,
-        controller=controller,
-        residual_scale=residual_scale,
-        residual=residual,
-        max_offset=max_offset,
-        max_offset_rate=max_offset_rate,
-        max_offset_acceleration=max_offset_acceleration,
-        reward=reward,
-        baseline_subtracted=baseline_subtracted,
-        observe_plant=observe_plant,
-        **env_kwargs,
+        num_envs, controller=controller, residual_scale=residual_scale, **env_kwargs
     )
 
 
@@ -158,22 +128,11 @@ def make_tuning_vector(
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
-    *,
-    reward="paper",
-    baseline_subtracted: bool = False,
-    observe_plant: bool = False,
     **env_kwargs,
 ) -> DPCraneTuningVectorEnv:
     """``vector_entry_point`` of ``DPCraneTuning-v0`` (kwargs as :func:`make_tuning_env`)."""
-    config = _vector_config("make_tuning_vector", env_kwargs)
+    config = _vector_config("make_tuning_vector", env_kwargs, LOOP_KEYWORDS)
     controller = _controller("make_tuning_vector", baseline, controller_kwargs, config, num_envs)
     return DPCraneTuningVectorEnv(
-        num_envs,
-        controller=controller,
-        tunables=tunables,
-        ranges=ranges,
-        reward=reward,
-        baseline_subtracted=baseline_subtracted,
-        observe_plant=observe_plant,
-        **env_kwargs,
+        num_envs, controller=controller, tunables=tunables, ranges=ranges, **env_kwargs
     )

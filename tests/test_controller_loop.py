@@ -39,9 +39,16 @@ def _baseline_alone(name, steps, seed=0):
     return out
 
 
-@pytest.mark.parametrize("name", ["nsstc", "ismc", *CLASSICAL_CONTROLLERS])
-def test_zero_residual_reproduces_the_baseline_alone(name):
-    env = gym.make("DPCraneResidual-v0", baseline=name)
+ZERO_CASES = [
+    *((name, "force") for name in ("nsstc", "ismc", *CLASSICAL_CONTROLLERS)),
+    *((name, "reference") for name in ("nsstc", "mstc", "lqr")),
+    *((name, "switching") for name in ("nsstc", "mstc", "ismc")),
+]
+
+
+@pytest.mark.parametrize(("name", "residual"), ZERO_CASES)
+def test_zero_residual_reproduces_the_baseline_alone(name, residual):
+    env = gym.make("DPCraneResidual-v0", baseline=name, residual=residual)
     env.reset(seed=0, options=OPTIONS)
     reference = _baseline_alone(name, steps=100)
     for state, obs, reward in reference:
@@ -170,7 +177,14 @@ def test_batched_helpers():
     "env_id, kwargs",
     [
         ("DPCraneResidual-v0", {}),
+        ("DPCraneResidual-v0", {"residual": "reference", "reward": "paper"}),
+        ("DPCraneResidual-v0", {"residual": "switching", "observe_plant": True}),
+        ("DPCraneResidual-v0", {"baseline_subtracted": True, "reward": "paper"}),
+        ("DPCraneResidual-v0", {"reward": lambda signals: -signals.dt * signals.active.sum()}),
         ("DPCraneTuning-v0", {}),
+        ("DPCraneTuning-v0", {"reward": "tracking", "observe_plant": True}),
+        ("DPCraneTuning-v0", {"tunables": ("theta", "surface_blend"), "ranges": "safe",
+                              "baseline_subtracted": True}),
         ("DPCraneTuning-v0", {"baseline": "ismc", "tunables": ("k", "eta")}),
     ],
 )

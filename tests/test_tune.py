@@ -56,11 +56,12 @@ def _states(study):
 def test_search_spaces_come_from_the_controllers_tunables():
     nsstc = SEARCH_SPACES["nsstc"]
     assert nsstc.default == ("theta", "gamma")
-    assert nsstc.names == ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
+    gains = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4", "surface_blend")
+    assert nsstc.names == gains
     for d in nsstc.dimensions:
         assert (d.low, d.high) == DEFAULT_RANGES[d.name]
     assert [d.name for d in nsstc.dimensions if d.log] == ["gamma"]
-    assert SEARCH_SPACES["ismc"].names == ("k", "eta")
+    assert SEARCH_SPACES["ismc"].names == ("k", "eta", "surface_blend")
     sub = search_space("nsstc", ["lambda1", "theta"])
     assert sub.names == ("theta", "lambda1")  # the space's order
     with pytest.raises(ValueError, match=r"\['zeta'\] are not searchable for 'nsstc'"):
@@ -485,6 +486,7 @@ def test_the_report_tunes_compares_and_writes_the_page_and_presets(tmp_path):
         assert heading in page
     assert page.count("| | tuned ") == 2  # both spaces compared with Table 3
     expected = {"theta-gamma": {"theta", "gamma"}, "gains": set(SEARCH_SPACES["nsstc"].names)}
+    expected["gains"].discard("surface_blend")  # the report's "gains" space lists its names
     for space, names in expected.items():
         name, kwargs = load_preset(tuned / "paper-nonzero" / space / "best.yml")
         assert name == "nsstc" and set(kwargs) == names

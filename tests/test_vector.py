@@ -496,3 +496,29 @@ def test_native_vector_tuning_env_equals_scalar_envs_for_the_pd():
     run_pair(scalar, vector, 200, uniform)
 
 
+
+
+# The levers of the controller-loop envs, native vector == scalar ----------------------------
+LEVER_CASES = {
+    "reference": ("DPCraneResidual-v0", {"residual": "reference", "reward": "paper"}),
+    "switching": ("DPCraneResidual-v0", {"residual": "switching", "observe_plant": True}),
+    "force-plant-paper": ("DPCraneResidual-v0", {"observe_plant": True, "reward": "paper"}),
+    "residual-subtracted": (
+        "DPCraneResidual-v0", {"baseline_subtracted": True, "residual": "reference"}
+    ),
+    "tuning-blend": (
+        "DPCraneTuning-v0", {"tunables": ("theta", "lambda1", "surface_blend"),
+                             "observe_plant": True},
+    ),
+    "tuning-subtracted": ("DPCraneTuning-v0", {"baseline_subtracted": True, "reward": "tracking"}),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(LEVER_CASES))
+def test_native_vector_levers_equal_scalar_envs(case):
+    """Every residual channel, reward, plant observation and the baseline twin, through
+    terminations and autoresets."""
+    env_id, kwargs = LEVER_CASES[case]
+    scalar, vector = scalar_and_vector(env_id, **{**TERMINATING, **ENDING[env_id], **kwargs})
+    _, (terminations, truncations) = run_pair(scalar, vector, 150, uniform)
+    assert terminations + truncations >= N  # every instance ended an episode at least once

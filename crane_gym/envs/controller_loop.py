@@ -1,9 +1,12 @@
 """Envs that run a controller at every 1 ms physics substep inside the env step.
 
-* :class:`DPCraneResidualEnv` (``DPCraneResidual-v0``): the agent adds a residual
-  force to the controller's.
+* :class:`DPCraneResidualEnv` (``DPCraneResidual-v0``): the agent's residual acts on
+  the controller's force, the reference it tracks or its reaching law.
 * :class:`DPCraneTuningEnv` (``DPCraneTuning-v0``): the agent re-tunes the
   controller's gains online (theta and gamma of NSSTC by default).
+
+Both take ``reward=`` (:mod:`crane_gym.envs.step_signals`), ``baseline_subtracted=``
+(a twin env running the baseline alone on the same draws) and ``observe_plant=``.
 
 Both compose a :class:`~crane_gym.envs.dp_crane.DPCraneEnv` and any controller that
 follows :class:`~crane_gym.protocols.Controller`; the registered ids build the
@@ -26,14 +29,13 @@ from ..episodes import OBSERVATION_NAMES, checked_actions
 from ..protocols import Controller
 from .dp_crane import DPCraneEnv
 from .features import (
-    INTERNAL_BOUNDS,
     INTERNAL_NAMES,
-    PLANT_BOUNDS,
     PLANT_NAMES,
     ResidualChannel,
     TuningSpec,
     checked_flag,
     internal_features,
+    loop_observation_high,
     plant_features,
     unchanged_force,
 )
@@ -109,7 +111,35 @@ def controller_info(controller, baseline, applied) -> dict[str, Any]:
     }
 
 
-class ControllerLoopEnv(gym.Env):
+class LoopOptions:
+    """What the scalar and the vector controller-loop envs configure alike: the
+    reward, the baseline twin and the plant observation (documented in the envs)."""
+
+    def _configure_loop(self, reward, baseline_subtracted, observe_plant, extra_names):
+        """Validate and keep the options; the observation columns after the internals."""
+        self.reward = reward
+        self._reward_fn = resolve_reward(reward)
+        self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
+        self.observe_plant = checked_flag("observe_plant", observe_plant)
+        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
+        self._twin = None
+
+    @property
+    def _needs_signals(self) -> bool:
+        return self._reward_fn is not None or self.observe_plant
+
+    def _start_twin(self) -> None:
+        """With ``baseline_subtracted``: a copy of this env, made before anything ran
+        (the reward object is shared, not copied), that runs the baseline alone in
+        lockstep on the same draws (``_shadow_step``)."""
+        if self.baseline_subtracted:
+            twin = copy.deepcopy(self, {id(self.reward): self.reward})
+            twin.baseline_subtracted = False
+            twin.render_mode = None
+            self._twin = twin
+
+
+class ControllerLoopEnv(LoopOptions, gym.Env):
     """Base class. It composes a :class:`~crane_gym.envs.dp_crane.DPCraneEnv` and runs a
     controller at every physics substep via ``DPCraneEnv.step_with``, on the state
     the crane's sensor measures (exact without a sensor model). It tracks the
@@ -138,38 +168,22 @@ class ControllerLoopEnv(gym.Env):
             raise ValueError(f"env must be a DPCraneEnv, got {env!r}")
         self.env = env
         self.controller = check_controller(controller, env.dt, 1)
-        self.render_mode = env.render_mode
         self.metadata = dict(env.metadata)
-        self.reward = reward
-        self._reward_fn = resolve_reward(reward)
-        self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
-        self.observe_plant = checked_flag("observe_plant", observe_plant)
-        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
-        base = env.observation_space.high
-        extra = np.ones(len(extra_names), dtype=np.float32)
-        plant = PLANT_BOUNDS if self.observe_plant else np.zeros(0, dtype=np.float32)
-        high = np.concatenate([base, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)
+        self._configure_loop(reward, baseline_subtracted, observe_plant, extra_names)
+        high = loop_observation_high(
+            env.observation_space.high, len(extra_names), self.observe_plant
+        )
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._last_baseline = np.zeros(1)
         self._last_applied = np.zeros(1)
         self._signals = None
-        if self._reward_fn is not None or self.observe_plant:
+        if self._needs_signals:
             self._signals = SubstepSignals(
                 1, env.n_substeps, env.dt, controller, env.force_of_input
             )
             env.add_substep_listener(self._signals.on_substep)
         self._velocity_change = np.zeros(1)
-        self._twin = None
         self._twin_running = False
-
-    def _start_twin(self) -> None:
-        """With ``baseline_subtracted``: a copy of this env, made before anything ran,
-        that runs the baseline alone in lockstep (:meth:`_shadow_step`)."""
-        if self.baseline_subtracted:
-            twin = copy.deepcopy(self, {id(self.reward): self.reward})  # shared, not copied
-            twin.baseline_subtracted = False
-            twin.env.render_mode = twin.render_mode = None
-            self._twin = twin
 
     def __getattr__(self, name: str):
         if name in CRANE_ATTRIBUTES and "env" in self.__dict__:
@@ -179,6 +193,15 @@ class ControllerLoopEnv(gym.Env):
     @property
     def observation_names(self) -> tuple[str, ...]:
         return (*OBSERVATION_NAMES, *INTERNAL_NAMES, *self.extra_names)
+
+    # The render mode is the crane's (it renders).
+    @property
+    def render_mode(self):
+        return self.env.render_mode
+
+    @render_mode.setter
+    def render_mode(self, value) -> None:
+        self.env.render_mode = value
 
     @property
     def spec(self):
@@ -304,17 +327,10 @@ class ControllerLoopEnv(gym.Env):
         return np.clip(out, self.observation_space.low, self.observation_space.high)
 
     def _plant_observation(self, xi_end) -> np.ndarray:
-        summary = self._signals.summary
         return plant_features(
-            xi_end,
-            summary["xi_start"],
-            summary["mean_reaching"],
-            summary["duration"],
-            summary["mean_force"],
-            self._velocity_change,
-            getattr(self.controller, "gamma_b0", None),
+            xi_end, self._signals.summary, self._velocity_change, self.controller,
             self.env.book.force_scale,
-        )
+        )  # fmt: skip
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros(0, dtype=np.float32)

@@ -38,6 +38,7 @@ __all__ = [
     "ResidualChannel",
     "TuningSpec",
     "internal_features",
+    "loop_observation_high",
     "plant_features",
     "checked_flag",
     "residual_force",
@@ -391,28 +392,37 @@ ACCELERATION_SCALE = 5.0
 PLANT_BOUNDS = np.array([10.0, 1.0, 10.0], dtype=np.float32)
 
 
-def plant_features(
-    xi_end, xi_start, mean_reaching, duration, mean_force, velocity_change, gamma_b0, force_scale
-) -> np.ndarray:
-    """``(N, 3)`` plant columns of the last step (zero where ``duration`` is 0):
+def plant_features(xi_end, summary, velocity_change, controller, force_scale) -> np.ndarray:
+    """``(N, 3)`` plant columns of the last step, from ``xi`` now (``xi_end``), the step
+    ``summary`` of :class:`~crane_gym.envs.step_signals.SubstepSignals` and the
+    measured cart velocity change (zero where the step's duration is 0):
 
     * the lumped uncertainty the integral surface saw, ``phi = (xi_end - xi_start) /
       T - mean(v)`` (on the surface ``xi' = v + phi``), as an equivalent cart force
-      ``phi / (Gamma B0)`` over ``force_scale`` (0 without a sliding surface,
-      ``gamma_b0`` None);
+      ``phi / (Gamma B0)`` over ``force_scale`` (0 for a controller without a
+      sliding surface, i.e. without ``gamma_b0``);
     * the mean applied cart force over ``force_scale``;
     * the mean cart acceleration ``delta x' / T`` over :data:`ACCELERATION_SCALE`.
     """
-    duration = np.asarray(duration, dtype=np.float64)
+    duration = summary["duration"]
     stepped = duration > 0.0
     period = np.where(stepped, duration, 1.0)
     out = np.zeros((duration.size, 3))
+    gamma_b0 = getattr(controller, "gamma_b0", None)
     if gamma_b0 is not None:
-        phi = (np.asarray(xi_end) - xi_start) / period - mean_reaching
+        phi = (np.asarray(xi_end) - summary["xi_start"]) / period - summary["mean_reaching"]
         out[:, 0] = phi / gamma_b0 / force_scale
-    out[:, 1] = np.asarray(mean_force) / force_scale
+    out[:, 1] = summary["mean_force"] / force_scale
     out[:, 2] = np.asarray(velocity_change) / period / ACCELERATION_SCALE
     out[~stepped] = 0.0
     out[np.isnan(out)] = 0.0
     bounds = PLANT_BOUNDS.astype(np.float64)
     return np.minimum(np.maximum(out, -bounds), bounds)
+
+
+def loop_observation_high(crane_high, extra_count: int, observe_plant: bool) -> np.ndarray:
+    """The observation bounds of a controller-loop env: the crane's, the internals',
+    ``extra_count`` columns in ``[-1, 1]`` and the plant columns if observed."""
+    extra = np.ones(extra_count, dtype=np.float32)
+    plant = PLANT_BOUNDS if observe_plant else np.zeros(0, dtype=np.float32)
+    return np.concatenate([crane_high, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)

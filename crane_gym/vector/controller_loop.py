@@ -23,19 +23,16 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from ..envs.controller_loop import check_controller, controller_info
+from ..envs.controller_loop import LoopOptions, check_controller, controller_info
 from ..envs.features import (
-    INTERNAL_BOUNDS,
-    PLANT_BOUNDS,
-    PLANT_NAMES,
     ResidualChannel,
     TuningSpec,
-    checked_flag,
     internal_features,
+    loop_observation_high,
     plant_features,
     unchanged_force,
 )
-from ..envs.step_signals import SubstepSignals, checked_rewards, resolve_reward
+from ..envs.step_signals import SubstepSignals, checked_rewards
 from ..episodes import checked_actions, vector_info
 from ..protocols import Controller
 from .dp_crane import DPCraneVectorEnv
@@ -43,7 +40,7 @@ from .dp_crane import DPCraneVectorEnv
 __all__ = ["ControllerLoopVectorEnv", "DPCraneResidualVectorEnv", "DPCraneTuningVectorEnv"]
 
 
-class ControllerLoopVectorEnv(DPCraneVectorEnv):
+class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
     """Base class: a batched controller computes the force at every substep.
 
     Subclasses define the action space, the extra observation columns
@@ -67,41 +64,26 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
     ):
         super().__init__(num_envs, **env_kwargs)
         self.controller = check_controller(controller, self.dt, self.num_envs)
-        self.reward = reward
-        self._reward_fn = resolve_reward(reward)
-        self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
-        self.observe_plant = checked_flag("observe_plant", observe_plant)
-        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
+        self._configure_loop(reward, baseline_subtracted, observe_plant, extra_names)
         self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
-        base = self.single_observation_space.high
-        extra = np.ones(len(extra_names), dtype=np.float32)
-        plant = PLANT_BOUNDS if self.observe_plant else np.zeros(0, dtype=np.float32)
-        high = np.concatenate([base, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)
+        high = loop_observation_high(
+            self.single_observation_space.high, len(extra_names), self.observe_plant
+        )
         self._set_spaces(spaces.Box(-high, high, dtype=np.float32))
         self._last_baseline = np.zeros(self.num_envs)
         self._last_applied = np.zeros(self.num_envs)
         self._pending_evaluation = None
         self._names = np.full(self.num_envs, controller.NAME, dtype=object)
         self._signals = None
-        if self._reward_fn is not None or self.observe_plant:
+        if self._needs_signals:
             self._signals = SubstepSignals(
                 self.num_envs, self.n_substeps, self.dt, controller, self.force_of_input
             )
             self.add_substep_listener(self._signals.on_vector_substep)
         self._velocity_start = self._velocity_change = np.zeros(self.num_envs)
         self._step_context = None  # (stepping, diverged) of the step being finished
-        self._twin = None
         self._twin_running = np.zeros(self.num_envs, dtype=bool)
         self._twin_rewards = np.zeros(self.num_envs)
-
-    def _start_twin(self) -> None:
-        """With ``baseline_subtracted``: a copy of this env, made before anything ran,
-        that runs the baseline alone in lockstep on the same draws."""
-        if self.baseline_subtracted:
-            twin = copy.deepcopy(self, {id(self.reward): self.reward})  # shared, not copied
-            twin.baseline_subtracted = False
-            twin.render_mode = None
-            self._twin = twin
 
     # Episode hooks ----------------------------------------------------------
     def _reset_instances(self, mask: np.ndarray, targets=None, initial=None) -> None:
@@ -256,17 +238,10 @@ class ControllerLoopVectorEnv(DPCraneVectorEnv):
         return np.minimum(np.maximum(out, space.low), space.high)  # np.clip, faster
 
     def _plant_observation(self, xi_end) -> np.ndarray:
-        summary = self._signals.summary
         return plant_features(
-            xi_end,
-            summary["xi_start"],
-            summary["mean_reaching"],
-            summary["duration"],
-            summary["mean_force"],
-            self._velocity_change,
-            getattr(self.controller, "gamma_b0", None),
+            xi_end, self._signals.summary, self._velocity_change, self.controller,
             self.book.force_scale,
-        )
+        )  # fmt: skip
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros((self.num_envs, 0), dtype=np.float32)
@@ -310,7 +285,7 @@ class DPCraneResidualVectorEnv(ControllerLoopVectorEnv):
         self.residual = residual
         self.residual_scale = float(residual_scale)
         self.max_residual = self.channel.max_residual
-        self._stepped_rows = self.channel.info_rows()
+        self._stepping = np.zeros(self.num_envs, dtype=bool)
         self._start_twin()
 
     def _on_reset(self, mask: np.ndarray) -> None:
@@ -333,16 +308,15 @@ class DPCraneResidualVectorEnv(ControllerLoopVectorEnv):
     def step(self, actions):
         stepping = self._begin_step()
         a = checked_actions(actions, self.num_envs, 1, stepping)
-        force_fn = self.channel.apply(a, stepping)
-        # The step info reports what was held over the step (zero where nothing stepped).
-        self._stepped_rows = {
-            k: np.where(stepping, v, 0.0) for k, v in self.channel.info_rows().items()
-        }
-        return self._run_step(force_fn, stepping)
+        self._stepping = stepping
+        return self._run_step(self.channel.apply(a, stepping), stepping)
 
     def _extra_info(self, stepped: bool) -> dict[str, np.ndarray]:
-        # Step infos only (reset infos have none), as the scalar env.
-        return self._stepped_rows if stepped else {}
+        # Step infos only (reset infos have none), as the scalar env: the channel after
+        # the step, zero where nothing stepped.
+        if not stepped:
+            return {}
+        return {k: np.where(self._stepping, v, 0.0) for k, v in self.channel.info_rows().items()}
 
 
 class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
