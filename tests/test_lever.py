@@ -245,6 +245,9 @@ def test_reference_offset_is_smooth_and_bounded_and_the_task_is_unchanged():
         xis.append(c["xi"])
         np.testing.assert_allclose(obs[11:13], [ch.offset[0] / 0.5, ch.offset_rate[0] / 1.0],
                                    rtol=1e-6)  # fmt: skip
+    reference, rate = ch.held(env.book.reference_state(), None)  # the internals' reference
+    ev = env.controller.evaluate(env.book.measured, reference, rate)
+    assert obs[10] == pytest.approx(ev.force[0] / 250.0, rel=1e-6)
     offsets, rates = np.array(offsets), np.array(rates)
     assert np.abs(offsets).max() <= ch.max_offset
     assert np.abs(rates).max() <= ch.max_offset_rate + 1e-12

@@ -267,9 +267,9 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
         """The reference and feed-forward the controller tracks this substep."""
         return reference, rate
 
-    def _observed_reference(self, reference):
-        """The reference the observation evaluates the controller against."""
-        return reference
+    def _observed_reference(self, reference, rate):
+        """The reference and feed-forward the observation evaluates the controller at."""
+        return reference, rate
 
     def _run_step(self, force_fn):
         """One env step with ``force_fn(baseline_force) -> applied force`` per substep."""
@@ -317,8 +317,8 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
         """Crane observation + controller internals evaluated at the current state."""
         book = self.env.book
         t = self.env.time
-        reference = self._observed_reference(book.reference_state())
-        ev = self.controller.evaluate(book.measured, reference, book.reference_rate(t))
+        reference, rate = self._observed_reference(book.reference_state(), book.reference_rate(t))
+        ev = self.controller.evaluate(book.measured, reference, rate)
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [obs, extra[0].astype(np.float32), self._extra_observation()]
         if self.observe_plant:
@@ -405,7 +405,8 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     | 12  | ``"reference"``: its rate ``o' / max_offset_rate``   | 1        | -    |
     <PLANT_COLUMNS>
 
-    Values beyond ``high`` are clipped. ``info["controller"]`` has the unscaled
+    Values beyond ``high`` are clipped; with ``"reference"`` the internals are
+    evaluated against the shaped reference. ``info["controller"]`` has the unscaled
     ``xi``, ``w``, ``u_eq``, ``u_sw``, the last substep's ``baseline_force`` and
     ``applied_force`` [N], the controller's gains and, in step infos, the channel's
     state: ``residual_force`` [N], or ``reference_offset`` [m],
@@ -505,8 +506,8 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     def _controller_reference(self, reference, rate, running):
         return self.channel.shaped(reference, rate, running)
 
-    def _observed_reference(self, reference):
-        return self.channel.held(reference)
+    def _observed_reference(self, reference, rate):
+        return self.channel.held(reference, rate)
 
     def _extra_observation(self) -> np.ndarray:
         return self.channel.observation()[0].astype(np.float32)

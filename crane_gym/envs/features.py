@@ -341,14 +341,17 @@ class ResidualChannel:
                            np.sqrt(a_max * distance))  # fmt: skip
         return np.clip(2.0 * w * (np.sign(error) * speed - rate), -a_max, a_max)
 
-    def held(self, reference):
-        """The shaped reference now (what the observation evaluates the controller at)."""
+    def held(self, reference, rate):
+        """The shaped reference and feed-forward now, the offset's acceleration taken as
+        zero (what the observation evaluates the controller at)."""
         if not (self.shapes_reference and (self.offset.any() or self.offset_rate.any())):
-            return reference
+            return reference, rate
         shaped = np.array(reference, dtype=np.float64)
         shaped[:, 0] += self.offset
         shaped[:, 1] += self.offset_rate
-        return shaped
+        feed_forward = np.zeros_like(shaped) if rate is None else np.array(rate, dtype=np.float64)
+        feed_forward[:, 0] += self.offset_rate
+        return shaped, feed_forward
 
     def observation(self) -> np.ndarray:
         """``(N, len(extra_names))`` columns."""

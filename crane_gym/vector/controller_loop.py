@@ -112,9 +112,9 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
         """The reference and feed-forward the controller tracks this substep."""
         return reference, rate
 
-    def _observed_reference(self, reference):
-        """The reference the observation evaluates the controller against."""
-        return reference
+    def _observed_reference(self, reference, rate):
+        """The reference and feed-forward the observation evaluates the controller at."""
+        return reference, rate
 
     @property
     def _reuses_evaluation(self) -> bool:
@@ -226,8 +226,10 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
     def _observations(self) -> np.ndarray:
         crane_obs = super()._observations()
         book, c = self.book, self.controller
-        reference = self._observed_reference(book.reference_state())
-        ev = c.evaluate(book.measured, reference, book.reference_rate(book.time))
+        reference, rate = self._observed_reference(
+            book.reference_state(), book.reference_rate(book.time)
+        )
+        ev = c.evaluate(book.measured, reference, rate)
         self._pending_evaluation = (c, c.generation, book.version, ev)
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
@@ -295,8 +297,8 @@ class DPCraneResidualVectorEnv(ControllerLoopVectorEnv):
     def _controller_reference(self, reference, rate, running):
         return self.channel.shaped(reference, rate, running)
 
-    def _observed_reference(self, reference):
-        return self.channel.held(reference)
+    def _observed_reference(self, reference, rate):
+        return self.channel.held(reference, rate)
 
     @property
     def _reuses_evaluation(self) -> bool:
