@@ -39,16 +39,23 @@ def _baseline_alone(name, steps, seed=0):
     return out
 
 
-@pytest.mark.parametrize("name", ["nsstc", "ismc", *CLASSICAL_CONTROLLERS])
-def test_zero_residual_reproduces_the_baseline_alone(name):
-    env = gym.make("DPCraneResidual-v0", baseline=name)
+ZERO_CASES = [
+    *((name, "force") for name in ("nsstc", "ismc", *CLASSICAL_CONTROLLERS)),
+    *((name, "reference") for name in ("nsstc", "mstc", "lqr")),
+    *((name, "switching") for name in ("nsstc", "mstc", "ismc")),
+]
+
+
+@pytest.mark.parametrize(("name", "residual"), ZERO_CASES)
+def test_zero_residual_reproduces_the_baseline_alone(name, residual):
+    env = gym.make("DPCraneResidual-v0", baseline=name, residual=residual)
     env.reset(seed=0, options=OPTIONS)
     reference = _baseline_alone(name, steps=100)
     for state, obs, reward in reference:
         o, r, terminated, truncated, info = env.step(np.zeros(1, dtype=np.float32))
         np.testing.assert_allclose(info["state"], state, rtol=0, atol=1e-12)
         np.testing.assert_allclose(o[:8], obs, rtol=0, atol=1e-12)
-        assert r == pytest.approx(reward, abs=1e-12)
+        assert r == pytest.approx(reward * env.unwrapped.control_period, abs=1e-12)  # per second
         assert info["controller"]["applied_force"] == info["controller"]["baseline_force"]
     assert not (terminated or truncated)
 
@@ -170,7 +177,14 @@ def test_batched_helpers():
     "env_id, kwargs",
     [
         ("DPCraneResidual-v0", {}),
+        ("DPCraneResidual-v0", {"residual": "reference", "reward": "paper"}),
+        ("DPCraneResidual-v0", {"residual": "switching", "observe_plant": True}),
+        ("DPCraneResidual-v0", {"baseline_subtracted": True, "reward": "paper"}),
+        ("DPCraneResidual-v0", {"reward": lambda signals: -signals.dt * signals.active.sum()}),
         ("DPCraneTuning-v0", {}),
+        ("DPCraneTuning-v0", {"reward": "tracking", "observe_plant": True}),
+        ("DPCraneTuning-v0", {"tunables": ("theta", "surface_blend"), "ranges": "safe",
+                              "baseline_subtracted": True}),
         ("DPCraneTuning-v0", {"baseline": "ismc", "tunables": ("k", "eta")}),
     ],
 )
