@@ -60,6 +60,11 @@ BASELINE_ENV_ID = "DPCraneResidual-v0"
 ZERO_ENV_ID = "DPCrane-v0"
 #: The keys of a baseline file (``name@file.yml``); only ``controller_kwargs`` is required.
 BASELINE_FILE_KEYS = ("baseline", "controller_kwargs", "env_kwargs")
+#: Keys of a tuned preset's record (``agents.tuning.write_preset``): read, not used.
+PRESET_RECORD_KEYS = (
+    "scenario", "cost", "study", "training_seeds", "training_cost", "held_out",
+    "episode_duration", "generated_by",
+)  # fmt: skip
 #: Env keywords a baseline file may not set: they define the policy or the scenario.
 _POLICY_KEYWORDS = ("baseline", "controller_kwargs", "scenario")
 
@@ -226,8 +231,10 @@ def read_baseline_file(path: str | Path, name: str) -> tuple[dict, dict]:
     """``(controller_kwargs, env_kwargs)`` of baseline ``name`` from a YAML file holding
     ``{"baseline": name, "controller_kwargs": {...}, "env_kwargs": {...}}``
     (``baseline`` and ``env_kwargs`` optional; ``baseline``, if given, must be
-    ``name``). Any other key, or env kwargs that would change the policy or the
-    scenario, is a ValueError."""
+    ``name``), plus a tuned preset's record keys (:data:`PRESET_RECORD_KEYS`). Any
+    other key, or env kwargs that would change the policy or the scenario, is a
+    ValueError. The suite's one reader of preset files (``agents.tuning.load_preset``
+    uses it)."""
     owner = f"baseline file {str(path)!r}"
     try:
         data = yaml.safe_load(Path(path).read_text())
@@ -237,7 +244,7 @@ def read_baseline_file(path: str | Path, name: str) -> tuple[dict, dict]:
         raise ValueError(f"{owner} is not valid YAML: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{owner} must hold a mapping with keys {list(BASELINE_FILE_KEYS)}")
-    unknown = sorted(set(map(str, data)) - set(BASELINE_FILE_KEYS))
+    unknown = sorted(set(map(str, data)) - {*BASELINE_FILE_KEYS, *PRESET_RECORD_KEYS})
     if unknown:
         raise ValueError(f"{owner}: unknown key(s) {unknown}; allowed: {list(BASELINE_FILE_KEYS)}")
     if "controller_kwargs" not in data:

@@ -56,9 +56,12 @@ def write_preset(path, baseline: str, controller_kwargs: Mapping, **record: Any)
 
 
 def load_preset(path) -> tuple[str, dict]:
-    """``(baseline, controller_kwargs)`` of a preset file, checked by building the
+    """``(baseline, controller_kwargs)`` of a preset file (read by
+    :func:`agents.policies.read_baseline_file`, the one reader), checked by building the
     controller (so a wrong name or field is a ``ValueError`` naming the file)."""
     from baselines import CONTROLLERS, make_controller
+
+    from ..policies import read_baseline_file
 
     path = Path(path)
     if not path.is_file():
@@ -72,14 +75,12 @@ def load_preset(path) -> tuple[str, dict]:
             f"preset file {path} must be a mapping with 'baseline' and 'controller_kwargs' "
             "(an RL study writes best_hyperparams.yml, for agents.train --hyperparams)"
         )
-    name, kwargs = data["baseline"], data.get("controller_kwargs") or {}
+    name = data["baseline"]
     if name not in CONTROLLERS:
         raise ValueError(
             f"preset file {path}: unknown baseline {name!r}; allowed: {sorted(CONTROLLERS)}"
         )
-    if not isinstance(kwargs, Mapping):
-        raise ValueError(f"preset file {path}: controller_kwargs must be a mapping, got {kwargs!r}")
-    kwargs = dict(kwargs)
+    kwargs, _ = read_baseline_file(path, name)
     try:
         make_controller(name, **kwargs)
     except (TypeError, ValueError) as exc:
