@@ -30,6 +30,7 @@ arrays, no unpickling) when it exists, else from the pickle with a warning
 from __future__ import annotations
 
 import copy
+import difflib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,11 +61,7 @@ BASELINE_ENV_ID = "DPCraneResidual-v0"
 ZERO_ENV_ID = "DPCrane-v0"
 #: The keys of a baseline file (``name@file.yml``); only ``controller_kwargs`` is required.
 BASELINE_FILE_KEYS = ("baseline", "controller_kwargs", "env_kwargs")
-#: Keys of a tuned preset's record (``agents.tuning.write_preset``): read, not used.
-PRESET_RECORD_KEYS = (
-    "scenario", "cost", "study", "training_seeds", "training_cost", "held_out",
-    "episode_duration", "generated_by",
-)  # fmt: skip
+
 #: Env keywords a baseline file may not set: they define the policy or the scenario.
 _POLICY_KEYWORDS = ("baseline", "controller_kwargs", "scenario")
 
@@ -231,10 +228,10 @@ def read_baseline_file(path: str | Path, name: str) -> tuple[dict, dict]:
     """``(controller_kwargs, env_kwargs)`` of baseline ``name`` from a YAML file holding
     ``{"baseline": name, "controller_kwargs": {...}, "env_kwargs": {...}}``
     (``baseline`` and ``env_kwargs`` optional; ``baseline``, if given, must be
-    ``name``), plus a tuned preset's record keys (:data:`PRESET_RECORD_KEYS`). Any
-    other key, or env kwargs that would change the policy or the scenario, is a
-    ValueError. The suite's one reader of preset files (``agents.tuning.load_preset``
-    uses it)."""
+    ``name``). Other keys are a record (a tuned preset's study, costs, seeds) and are
+    not read, but one that looks like a misspelt key, or env kwargs that would change
+    the policy or the scenario, is a ValueError. The suite's one reader of preset
+    files (``agents.tuning.load_preset`` uses it)."""
     owner = f"baseline file {str(path)!r}"
     try:
         data = yaml.safe_load(Path(path).read_text())
@@ -244,9 +241,12 @@ def read_baseline_file(path: str | Path, name: str) -> tuple[dict, dict]:
         raise ValueError(f"{owner} is not valid YAML: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{owner} must hold a mapping with keys {list(BASELINE_FILE_KEYS)}")
-    unknown = sorted(set(map(str, data)) - {*BASELINE_FILE_KEYS, *PRESET_RECORD_KEYS})
-    if unknown:
-        raise ValueError(f"{owner}: unknown key(s) {unknown}; allowed: {list(BASELINE_FILE_KEYS)}")
+    extra = sorted(set(map(str, data)) - set(BASELINE_FILE_KEYS))
+    typos = [k for k in extra if difflib.get_close_matches(k, BASELINE_FILE_KEYS, cutoff=0.75)]
+    if typos:
+        raise ValueError(
+            f"{owner}: unknown key(s) {typos} (a misspelt {list(BASELINE_FILE_KEYS)}?)"
+        )
     if "controller_kwargs" not in data:
         raise ValueError(f"{owner} has no controller_kwargs")
     if data.get("baseline", name) != name:

@@ -258,7 +258,7 @@ def test_baseline_file_sets_the_controller_parameters(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("controller_kwargs: {theta: 4}\nscore: 1.0\n", r"unknown key\(s\) \['score'\]"),
+        ("controller_kwargs: {theta: 4}\nenv_kwarg: {}\n", r"unknown key\(s\) \['env_kwarg'\]"),
         ("baseline: mstc\ncontroller_kwargs: {theta: 4}\n", "for baseline 'mstc', not 'nsstc'"),
         ("baseline: nsstc\n", "has no controller_kwargs"),
         ("controller_kwargs: [4]\n", "controller_kwargs must be a mapping"),
