@@ -300,6 +300,28 @@ class CraneConfig:
             raise ValueError(f"options['initial_state'] violates the constraints: {s.tolist()}")
         return s.copy()
 
+    def parts(self) -> dict[str, Any]:
+        """The parts every env exposes as attributes (what wrappers, controllers and
+        agents read), by attribute name."""
+        return {
+            "nominal_params": self.nominal_params,
+            "perturbed": self.perturbed,
+            "friction": self.friction,
+            "matched_disturbance": self.matched_disturbance,
+            "unmatched_disturbance": self.unmatched_disturbance,
+            "wind": self.wind,
+            "sensor": self.sensor,
+            "actuator": self.actuator,
+            "constraints": self.constraints,
+            "reward_fn": self.reward_fn,
+            "scenario": self.scenario,
+            "dt": self.dt,
+            "n_substeps": self.n_substeps,
+            "control_period": self.control_period,
+            "episode_duration": self.episode_duration,
+            "max_substeps": self.max_substeps,
+        }
+
     # Derived values ---------------------------------------------------------
     @property
     def control_period(self) -> float:

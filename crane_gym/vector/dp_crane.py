@@ -149,17 +149,7 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
 
     def _expose(self, config: CraneConfig) -> None:
         """The configuration's parts as attributes (as the scalar env has them)."""
-        self.nominal_params = config.nominal_params
-        self.perturbed, self.friction = config.perturbed, config.friction
-        self.matched_disturbance = config.matched_disturbance
-        self.unmatched_disturbance = config.unmatched_disturbance
-        self.wind, self.sensor = config.wind, config.sensor
-        self.actuator, self.constraints = config.actuator, config.constraints
-        self.reward_fn, self.scenario = config.reward_fn, config.scenario
-        self.dt, self.n_substeps = config.dt, config.n_substeps
-        self.control_period = config.control_period
-        self.episode_duration = config.episode_duration
-        self.max_substeps = config.max_substeps
+        vars(self).update(config.parts())
 
     def _set_spaces(self, single_observation_space: spaces.Box) -> None:
         self.single_observation_space = single_observation_space
