@@ -363,18 +363,31 @@ def _ask_batch(study, k: int, n_trials: int, suggest, seed: int, heartbeat):
             kept.append((trial, payload))
         else:
             trial.set_user_attr(OVER_BUDGET_ATTR, True)
-            study.tell(trial, state=TrialState.FAIL)
+            _fail(study, trial)
     return kept
 
 
+def _fail(study, trial) -> None:
+    """Fail a trial this worker asked, unless it was finished meanwhile."""
+    _tell(study, trial, TrialState.FAIL)
+
+
 def _tell(study, trial, value) -> bool:
-    """Tell one outcome; False if the trial was failed meanwhile (its heartbeat timed out)."""
+    """Tell one outcome; False if the trial was finished meanwhile: failed when its
+    heartbeat timed out, or told by another worker that took the same retried trial
+    (SQLite cannot lock the row Optuna pops a waiting trial from)."""
     try:
-        if isinstance(value, optuna.TrialPruned):
+        if value is TrialState.FAIL:
+            study.tell(trial, state=TrialState.FAIL)
+        elif isinstance(value, optuna.TrialPruned):
             study.tell(trial, state=TrialState.PRUNED)
         else:
             study.tell(trial, float(value))
     except UpdateFinishedTrialError:
+        return False
+    except ValueError as exc:
+        if "Cannot tell a" not in str(exc):
+            raise
         return False
     return True
 
@@ -422,8 +435,7 @@ def run_worker(
                     values = evaluate(trials, [p for _, p in kept])
                 except BaseException:
                     for trial in trials:
-                        with contextlib.suppress(UpdateFinishedTrialError):
-                            study.tell(trial, state=TrialState.FAIL)
+                        _fail(study, trial)
                     raise
             done_here += sum(_tell(study, t, v) for t, v in zip(trials, values))
             if bar is not None:
