@@ -11,7 +11,7 @@ check). The first batch also holds the other seeds of the paper's three with Tab
 3's F; NSSTC's ablated runs, on either surface, also hold seed-0 runs with its four
 lambdas scaled by :data:`LAMBDA_SCALES`: the switching gains barely move the motion,
 ``F`` does. :func:`jobs` lists the runs, :func:`assemble` files their results into the
-:class:`~tools.reproduction.collect.Results`."""
+:class:`~tools.reproduction.results.Results`."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ from .runs import (
 from .stacked import StackedController
 
 if TYPE_CHECKING:
-    from .collect import Results, Settings
+    from .results import Results, Settings
 
 #: NSSTC's switching gains, scaled together in the ablated batches.
 LAMBDAS = ("lambda1", "lambda2", "lambda3", "lambda4")
