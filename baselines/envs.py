@@ -61,9 +61,8 @@ def _split(env_kwargs: dict, names) -> dict:
 
 def _crane(owner: str, env_kwargs: dict) -> DPCraneEnv:
     params = env_kwargs.pop("params", TABLE2)
-    CraneConfig.from_named_kwargs(
-        owner, params, {k: v for k, v in env_kwargs.items() if k != "render_mode"}
-    )
+    # Name the factory in a bad keyword's error; the env then builds its configuration once.
+    CraneConfig.check_keywords(owner, set(env_kwargs) - {"render_mode"})
     return DPCraneEnv(params, **env_kwargs)
 
 

@@ -218,14 +218,19 @@ class CraneConfig:
         return tuple(inspect.signature(cls.from_kwargs).parameters)[1:]
 
     @classmethod
-    def from_named_kwargs(cls, owner: str, params, kwargs: dict) -> CraneConfig:
-        """:meth:`from_kwargs`, with an unknown keyword named against ``owner``."""
+    def check_keywords(cls, owner: str, kwargs) -> None:
+        """``TypeError`` naming ``owner`` for a keyword that is not a crane keyword."""
         unknown = sorted(set(kwargs) - set(cls.keywords()))
         if unknown:
             raise TypeError(
                 f"{owner} got unexpected keyword argument(s) {unknown}; "
                 f"the crane keywords are {['params', *cls.keywords()]}"
             )
+
+    @classmethod
+    def from_named_kwargs(cls, owner: str, params, kwargs: dict) -> CraneConfig:
+        """:meth:`from_kwargs`, with an unknown keyword named against ``owner``."""
+        cls.check_keywords(owner, kwargs)
         return cls.from_kwargs(params, **kwargs)
 
     # Construction helpers -------------------------------------------------
