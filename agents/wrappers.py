@@ -23,7 +23,13 @@ _WRAPPER_STREAM = 0x7A11
 class _StartMixture:
     """The scenario mixture both wrappers draw from."""
 
-    def __init__(self, scenarios: Sequence[str], weights: Sequence[float] | None, owner: str):
+    def __init__(
+        self,
+        scenarios: Sequence[str],
+        weights: Sequence[float] | None,
+        owner: str,
+        targets: Sequence[float] | None = None,
+    ):
         if len(scenarios) == 0:
             raise ValueError(f"{owner}.scenarios must name at least one scenario")
         self.scenarios = [get_scenario(name) for name in scenarios]
@@ -40,6 +46,7 @@ class _StartMixture:
                 f"with a positive sum, got {weights!r}"
             )
         self.weights = w / w.sum()
+        self.targets = _check_targets(owner, targets)
         self.rng = np.random.default_rng()
 
     def reseed(self, seeds) -> None:
@@ -48,7 +55,20 @@ class _StartMixture:
     def draw(self) -> dict:
         scenario = self.scenarios[self.rng.choice(len(self.scenarios), p=self.weights)]
         state = scenario.draw_initial_state(self.rng)
-        return {"initial_state": state.tolist(), "target": float(scenario.target)}
+        target = scenario.target if self.targets is None else self.rng.uniform(*self.targets)
+        return {"initial_state": state.tolist(), "target": float(target)}
+
+
+def _check_targets(owner: str, targets) -> tuple[float, float] | None:
+    if targets is None:
+        return None
+    try:
+        low, high = (float(t) for t in targets)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}.targets must be a (low, high) pair, got {targets!r}") from exc
+    if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+        raise ValueError(f"{owner}.targets must be finite with low <= high, got {targets!r}")
+    return low, high
 
 
 class RandomizedStart(gym.Wrapper):
@@ -57,7 +77,10 @@ class RandomizedStart(gym.Wrapper):
     On every ``reset`` without an explicit ``options["initial_state"]`` it picks one of
     ``scenarios`` (with ``weights``) and starts from that scenario's state for a seed
     drawn from the wrapper's own generator. That generator is reseeded by
-    ``reset(seed=...)``, so seeded resets are reproducible.
+    ``reset(seed=...)``, so seeded resets are reproducible. The target is the
+    scenario's, or with ``targets=(low, high)`` drawn uniformly from that range.
+    The env's own scenario still sets everything else (e.g. ``scenario="mismatch"``
+    draws a plant per episode under the wrapper's starts).
     """
 
     def __init__(
@@ -65,9 +88,10 @@ class RandomizedStart(gym.Wrapper):
         env: gym.Env,
         scenarios: Sequence[str] = ("paper-zero", "paper-nonzero", "random-ic"),
         weights: Sequence[float] | None = None,
+        targets: Sequence[float] | None = None,
     ):
         super().__init__(env)
-        self.mixture = _StartMixture(scenarios, weights, "RandomizedStart")
+        self.mixture = _StartMixture(scenarios, weights, "RandomizedStart", targets)
         self.scenarios, self.weights = self.mixture.scenarios, self.mixture.weights
 
     def reset(self, *, seed=None, options=None):
@@ -92,9 +116,10 @@ class RandomizedStartVector(gym.vector.VectorWrapper):
         env: gym.vector.VectorEnv,
         scenarios: Sequence[str] = ("paper-zero", "paper-nonzero", "random-ic"),
         weights: Sequence[float] | None = None,
+        targets: Sequence[float] | None = None,
     ):
         super().__init__(env)
-        self.mixture = _StartMixture(scenarios, weights, "RandomizedStartVector")
+        self.mixture = _StartMixture(scenarios, weights, "RandomizedStartVector", targets)
 
     def reset(self, *, seed=None, options=None):
         seeds = seed if isinstance(seed, (list, tuple)) else [seed]

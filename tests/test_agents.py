@@ -118,6 +118,24 @@ def test_randomized_start_is_seeded_and_covers_the_scenarios():
         RandomizedStart(gym.make("DPCrane-v0"), weights=[1.0])
 
 
+def test_randomized_start_draws_targets_from_the_range():
+    from agents.wrappers import RandomizedStartVector
+
+    env = RandomizedStart(gym.make("DPCrane-v0"), targets=(0.5, 1.5))
+    targets = [env.reset(seed=s)[1]["target"] for s in range(20)]
+    assert all(0.5 <= t <= 1.5 for t in targets) and len(set(targets)) == 20
+    assert targets == [env.reset(seed=s)[1]["target"] for s in range(20)]
+    venv = RandomizedStartVector(
+        gym.make_vec("DPCrane-v0", num_envs=4, vectorization_mode="vector_entry_point"),
+        targets=(0.25, 0.3),
+    )
+    _, info = venv.reset(seed=[1, 2, 3, 4])
+    assert np.all((info["target"] >= 0.25) & (info["target"] <= 0.3))
+    for bad in [(1.5, 0.5), (0.0, np.inf), 1.0]:
+        with pytest.raises(ValueError, match="targets"):
+            RandomizedStart(gym.make("DPCrane-v0"), targets=bad)
+
+
 def test_find_vecnormalize_naming(tmp_path):
     (tmp_path / "model.zip").touch()
     assert find_vecnormalize(tmp_path / "model.zip") is None

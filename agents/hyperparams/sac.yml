@@ -29,19 +29,26 @@ DPCraneNominal-v0:
 
 # The shipped agents (agents/zoo/): 32 native vector envs, a 50 ms agent step (the
 # controller still runs every 1 ms inside it), one gradient step per 4 transitions.
-# ForceBudget penalises applied force beyond a per-episode budget (a fraction of the
-# controller's force at the start, where its own peak is) so the residual does not
-# add its push on top of the controller's force peak.
+# Training draws a plant per episode over the mismatch ranges (scenario "mismatch"),
+# a start from the paper cases or the random-IC box and a target in 0.5 .. 1.5 m.
+# The reward is the baseline-subtracted one: NSSTC with its default gains runs in
+# lockstep on the same draws, so the return measures only what the agent changed.
 DPCraneResidual-v0: &sac_in_the_loop
   <<: *sac_default
   env_wrapper:
-    - agents.wrappers.RandomizedStart
+    - agents.wrappers.RandomizedStart:
+        targets: [0.5, 1.5]
     - agents.wrappers.ForceBudget:
         budget: 20.0
         relative: 0.95
+  # Reference shaping: the channel the integral sliding mode does not reject.
   env_kwargs:
     control_period: 0.05
-    residual_scale: 0.4
+    scenario: mismatch
+    residual: reference
+    reward: tracking
+    baseline_subtracted: true
+    observe_plant: true
   n_timesteps: !!float 3e5
   n_envs: 32
   learning_starts: 6400
@@ -49,8 +56,18 @@ DPCraneResidual-v0: &sac_in_the_loop
   gradient_steps: 8
   gamma: 0.98
 
+# The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
+# ranges that stay safe on a plant the controller does not know.
 DPCraneTuning-v0:
   <<: *sac_in_the_loop
+  env_wrapper:
+    - agents.wrappers.RandomizedStart:
+        targets: [0.5, 1.5]
   env_kwargs:
     control_period: 0.05
-  n_timesteps: !!float 1.5e5
+    scenario: mismatch
+    reward: paper
+    ranges: safe
+    baseline_subtracted: true
+    observe_plant: true
+  n_timesteps: !!float 2e5
