@@ -48,6 +48,18 @@ ENV_IDS = {
         "vector_entry_point": "baselines.envs:make_tuning_vector",
         "kwargs": {},
     },
+    # The extended tuner: every NSSTC gain and the state-feedback schedule, on tracking.
+    "DPCraneGainSchedule-v0": {
+        "entry_point": "baselines.envs:make_tuning_env",
+        "vector_entry_point": "baselines.envs:make_tuning_vector",
+        "kwargs": {
+            "tunables": (
+                "theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4", "surface_blend",
+            ),
+            "ranges": "safe",
+            "reward": "tracking",
+        },
+    },
 }
 
 for _id, _spec in ENV_IDS.items():

@@ -41,11 +41,10 @@ DPCraneResidual-v0: &sac_in_the_loop
     - agents.wrappers.ForceBudget:
         budget: 20.0
         relative: 0.95
-  # Reference shaping: the channel the integral sliding mode does not reject.
   env_kwargs:
     control_period: 0.05
     scenario: mismatch
-    residual: reference
+    residual_scale: 0.4
     reward: tracking
     baseline_subtracted: true
     observe_plant: true
@@ -55,6 +54,17 @@ DPCraneResidual-v0: &sac_in_the_loop
   train_freq: 1
   gradient_steps: 8
   gamma: 0.98
+
+# The extended tuner (every NSSTC gain and the schedule of the state feedback F
+# between Table 3's and the designed one) on tracking; ForceBudget keeps the peak.
+DPCraneGainSchedule-v0:
+  <<: *sac_in_the_loop
+  env_kwargs:
+    control_period: 0.05
+    scenario: mismatch
+    baseline_subtracted: true
+    observe_plant: true
+  n_timesteps: !!float 2.5e5
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
 # ranges that stay safe on a plant the controller does not know.

@@ -625,7 +625,9 @@ class DPCraneTuningEnv(ControllerLoopEnv):
 
     ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "surface_blend"),
     ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
-    ``baselines.envs.make_tuning_env``. The controller computes on the measured
+    ``baselines.envs.make_tuning_env``. ``DPCraneGainSchedule-v0`` is the same env
+    with every NSSTC tunable (theta, gamma, lambda1..lambda4, surface_blend),
+    ``ranges="safe"`` and ``reward="tracking"``: the extended tuner. The controller computes on the measured
     state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
