@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 import numpy as np
 
 from crane_gym.metrics import Trajectory
-from crane_gym.recording import EpisodeRecorder, run_batch
+from crane_gym.recording import TRAJECTORY_INTERNALS, EpisodeRecorder, run_batch
 
 __all__ = ["Episode", "controller_internals", "run_scalar_episodes", "run_vector_episodes"]
 
@@ -34,7 +34,7 @@ def controller_internals(env) -> Callable[[], dict] | None:
     controller = getattr(env.unwrapped, "controller", None)
     if controller is None:
         return None
-    return lambda: {"xi": controller.xi}
+    return lambda: {name: getattr(controller, name) for name in TRAJECTORY_INTERNALS}
 
 
 def run_vector_episodes(
@@ -47,7 +47,12 @@ def run_vector_episodes(
     len(seeds)``) with seed ``seeds[i]``; ``predict(obs) -> actions`` for the batch
     (``None``: zero actions)."""
     record, returns = run_batch(
-        env, list(seeds), predict, options=options, internals=controller_internals(env)
+        env,
+        list(seeds),
+        predict,
+        options=options,
+        internals=controller_internals(env),
+        record_internals=TRAJECTORY_INTERNALS,
     )
     return [
         (record.trajectory(i), float(returns[i]), str(record.reason[i]))

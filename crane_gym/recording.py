@@ -12,22 +12,44 @@ produce it), and :meth:`BatchRecord.trajectory` turns one run into a
 Both record the true state at each substep's start, the cart force applied over it
 (from the applied input and the episode's plant), the unmatched disturbance and,
 optionally, a controller's internals (``internals()`` returning ``(N,)`` arrays by
-name, read right after the substep's input was computed).
+name, read right after the substep's input was computed). A batch records only the
+internals its caller asks for (``record_internals``); the others cost no memory and
+no work per substep (read-only NaN arrays of the record's shape).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .metrics import Trajectory
 
-__all__ = ["INTERNALS", "BatchRecord", "BatchRecorder", "EpisodeRecorder", "run_batch"]
+__all__ = [
+    "INTERNALS",
+    "TRAJECTORY_INTERNALS",
+    "BatchRecord",
+    "BatchRecorder",
+    "EpisodeRecorder",
+    "run_batch",
+]
 
 #: Controller internals a record keeps (NaN where no controller provides them).
 INTERNALS = ("xi", "w", "u_eq", "u_sw")
+#: The internals :meth:`BatchRecord.trajectory` carries, i.e. all the metrics read.
+TRAJECTORY_INTERNALS = ("xi",)
+
+
+def checked_internals(names: Iterable[str]) -> tuple[str, ...]:
+    """``names`` as a tuple in :data:`INTERNALS` order; ValueError for unknown names."""
+    if isinstance(names, str):
+        raise ValueError(f"record_internals must be a sequence of names, got the string {names!r}")
+    names = tuple(names)
+    unknown = [name for name in names if name not in INTERNALS]
+    if unknown:
+        raise ValueError(f"record_internals: unknown {unknown}; allowed: {list(INTERNALS)}")
+    return tuple(name for name in INTERNALS if name in names)
 
 
 @dataclass
@@ -38,7 +60,8 @@ class BatchRecord:
     (``force`` as applied, after saturation); ``matched`` ``(T,)`` [N] and
     ``unmatched`` ``(N, T, 3)``. ``end[i]`` is run ``i``'s number of valid samples
     (NaN after it), ``terminated[i]`` whether it hit a constraint and ``reason[i]``
-    which one (``""`` if none). ``target`` is a float or ``(N,)``.
+    which one (``""`` if none). ``target`` is a float or ``(N,)``. An internal the
+    batch did not record is a read-only all-NaN array.
     """
 
     t: np.ndarray
@@ -85,37 +108,68 @@ class BatchRecorder:
     with its ``terminated | truncated`` flags and ``info`` so an instance stops
     recording when its episode ends (what a NEXT_STEP autoreset does next is not
     recorded), and :meth:`close` to stop listening.
+
+    ``record_internals`` names the :data:`INTERNALS` to record (all by default;
+    without ``internals`` none is recorded). ``internals()`` may return more names:
+    the others are not read.
     """
 
-    def __init__(self, env, substeps: int, internals: Callable[[], dict] | None = None):
+    def __init__(
+        self,
+        env,
+        substeps: int,
+        internals: Callable[[], dict] | None = None,
+        record_internals: Iterable[str] = INTERNALS,
+    ):
         self.env = env
         self.internals = internals
+        kept = checked_internals(record_internals)
+        kept = kept if internals is not None else ()
         n, T = env.num_envs, int(substeps)
         self.t = np.arange(T) * env.dt
         self.state = np.full((n, T, 6), np.nan)
         self.force = np.full((n, T), np.nan)
-        self.signals = {name: np.full((n, T), np.nan) for name in INTERNALS}
+        self.signals = {name: np.full((n, T), np.nan) for name in kept}
         self.unmatched = np.full((n, T, 3), np.nan)
         self.count = np.zeros(n, dtype=np.int64)
         self.recording = np.ones(n, dtype=bool)
         self.terminated = np.zeros(n, dtype=bool)
         self.reason = np.full(n, "", dtype=object)
         self.target = env.target.copy()
+        # While no recording instance has missed a substep, all of them are at sample
+        # ``_step``: one scalar column index instead of a per-row gather.
+        self._aligned = True
+        self._step = 0
         env.add_substep_listener(self)
 
     def __call__(self, state, u, t, unmatched, active) -> None:
-        rows = np.flatnonzero(active & self.recording & (self.count < self.t.size))
-        if rows.size == 0:
-            return
-        k = self.count[rows]
+        if self._aligned and not (self.recording & ~active).any():
+            if self._step >= self.t.size or not self.recording.any():
+                return
+            every = self.recording.all()
+            rows = slice(None) if every else np.flatnonzero(self.recording)
+            k = self._step
+            self._step += 1
+        else:
+            self._aligned = False
+            rows = np.flatnonzero(active & self.recording & (self.count < self.t.size))
+            if rows.size == 0:
+                return
+            k = self.count[rows]
+        self._write(rows, k, state, u, unmatched)
+        self.count[rows] += 1
+
+    def _write(self, rows, k, state, u, unmatched) -> None:
+        """Sample ``k`` (an int, or one per row) of instances ``rows``."""
         self.state[rows, k] = state[rows]
         force = self.env.force_of_input(u, state[:, 1])
         self.force[rows, k] = np.broadcast_to(force, u.shape)[rows]
         self.unmatched[rows, k] = unmatched[rows]
-        if self.internals is not None:
-            for name, values in self.internals().items():
-                self.signals[name][rows, k] = np.asarray(values)[rows]
-        self.count[rows] += 1
+        if self.signals:
+            values = self.internals()
+            for name, signal in self.signals.items():
+                if name in values:
+                    signal[rows, k] = np.asarray(values[name])[rows]
 
     def episode_end(self, done: np.ndarray, info: dict) -> None:
         """Stop recording the instances whose episode just ended."""
@@ -135,11 +189,12 @@ class BatchRecorder:
     def record(self) -> BatchRecord:
         """What was recorded, as a :class:`BatchRecord`."""
         matched = np.asarray(self.env.matched_disturbance.force(self.t), dtype=np.float64)
+        unrecorded = np.broadcast_to(np.nan, self.force.shape)  # read-only, no memory
         return BatchRecord(
             self.t,
             self.state,
             self.force,
-            *(self.signals[name] for name in INTERNALS),
+            *(self.signals.get(name, unrecorded) for name in INTERNALS),
             np.broadcast_to(matched, self.t.shape).copy(),
             self.unmatched,
             self.target,
@@ -217,6 +272,7 @@ def run_batch(
     *,
     options: dict | None = None,
     internals: Callable[[], dict] | None = None,
+    record_internals: Iterable[str] = INTERNALS,
     progress: Callable[[int], None] | None = None,
 ) -> tuple[BatchRecord, np.ndarray]:
     """One episode per instance of the native vector ``env`` (``NEXT_STEP`` autoreset),
@@ -226,10 +282,11 @@ def run_batch(
     ``predict(obs) -> actions`` chooses the actions (``None``: zero actions, e.g. a
     controller-loop env running its controller alone); ``options`` are the reset
     options of every instance; ``progress(steps)`` is called after each env step.
+    ``record_internals`` names the internals to record (:class:`BatchRecorder`).
     """
     n = env.num_envs
     seeds = [int(s) for s in np.broadcast_to(np.asarray(seeds), (n,))]
-    recorder = BatchRecorder(env, env.config.max_substeps, internals)
+    recorder = BatchRecorder(env, env.config.max_substeps, internals, record_internals)
     obs, _ = env.reset(seed=seeds, options=options)
     recorder.target = env.target.copy()
     zero = np.zeros((n, *env.single_action_space.shape), dtype=np.float32)

@@ -27,7 +27,7 @@ import numpy as np
 import crane_gym  # noqa: F401  (registers the env ids)
 from baselines import CONTROLLERS
 from crane_gym.costs import cost_metrics
-from crane_gym.recording import INTERNALS, run_batch
+from crane_gym.recording import TRAJECTORY_INTERNALS, run_batch
 
 __all__ = ["EpisodeSetup", "GainEvaluator"]
 
@@ -70,13 +70,16 @@ class EpisodeSetup:
         )
 
 
-def _internals(controller):
-    names = [k for k in INTERNALS if hasattr(controller, k)]
+def _internals(controller, names):
+    names = [k for k in names if hasattr(controller, k)]
     return lambda: {k: getattr(controller, k) for k in names}
 
 
 class GainEvaluator:
     """Runs parameter sets of one :class:`EpisodeSetup` on fixed seeds."""
+
+    #: The controller internals each run records: only those ``cost_metrics`` reads.
+    record_internals: tuple[str, ...] = TRAJECTORY_INTERNALS
 
     def __init__(self, setup: EpisodeSetup, seeds: Sequence[int]):
         seeds = [int(s) for s in seeds]
@@ -126,7 +129,12 @@ class GainEvaluator:
             g: np.repeat([float(s.get(g, defaults[g])) for s in sets], n_seeds) for g in tunables
         }
         controller.set_tunables(**gains)
-        record, _ = run_batch(env, np.tile(self.seeds, len(sets)), internals=_internals(controller))
+        record, _ = run_batch(
+            env,
+            np.tile(self.seeds, len(sets)),
+            internals=_internals(controller, self.record_internals),
+            record_internals=self.record_internals,
+        )
         horizon = self.setup.episode_duration
         rows = [cost_metrics(record.trajectory(i), horizon) for i in range(record.num_runs)]
         return [rows[j * n_seeds : (j + 1) * n_seeds] for j in range(len(sets))]
