@@ -38,7 +38,7 @@ import shlex
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
 
@@ -54,10 +54,24 @@ from crane_gym.params import TABLE2, CraneParams
 from . import ZOO_DIR
 from .cli import TRUST_EPILOG, HelpFormatter
 from .envs import check_env_id, parse_env_kwargs
-from .policies import PolicySpec, batch_predictor, load_policy_spec
-from .results import METRIC_COLUMNS, BenchmarkResult
+from .policies import (
+    PolicySpec,
+    ScenarioPolicy,
+    batch_predictor,
+    is_scenario_policy,
+    load_policy_spec,
+    load_scenario_policy,
+)
+from .results import COST_COLUMNS, METRIC_COLUMNS, BenchmarkResult
 from .rollout import run_scalar_episodes, run_vector_episodes
-from .scenarios import BENCHMARK_SEED_START, SCENARIOS, Scenario, get_scenario
+from .scenarios import (
+    BENCHMARK_SEED_START,
+    CONDITION_ENV_KWARGS,
+    OFF_DISTRIBUTION,
+    SCENARIOS,
+    Scenario,
+    benchmark_scenario,
+)
 from .stats import MIN_PAIRS
 
 __all__ = [
@@ -88,41 +102,74 @@ NOT_CONDITIONS = {
     "controller_kwargs": "a baseline file, name@file.yml",
 }
 
+#: The best fixed NSSTC gains of each scenario's Optuna study (``agents.tune report``).
+TUNED_DIR = Path(__file__).resolve().parent / "tuned"
+#: The shipped agents (trained on the mismatch plants from paper-zero, paper-nonzero and
+#: random-ic starts, targets 0.5..1.5 m, 10 s episodes).
+AGENTS = [
+    f"shaping={ZOO_DIR / 'DPCraneResidual-v0'}",
+    f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
+]
+#: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains.
+TUNED_POLICIES = [
+    f"nsstc-tuned=nsstc@{TUNED_DIR / '{scenario}' / 'theta-gamma' / 'best.yml'}",
+    f"nsstc-tuned-gains=nsstc@{TUNED_DIR / '{scenario}' / 'gains' / 'best.yml'}",
+]
 #: The yardsticks and the shipped agents, in every results page.
 RESULTS_POLICIES = [
     "nsstc",
     "mstc",
     "ismc",
     f"nsstc-designed=nsstc@{DESIGNED_PRESET}",
+    *TUNED_POLICIES,
     "lqr",
     "lqi",
     "pd",
     "zvd",
     "zero",
-    f"residual={ZOO_DIR / 'DPCraneResidual-v0'}",
-    f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
+    *AGENTS,
 ]
+#: The agents are also tested against these (where the run has them), in the same
+#: Holm family as the tests against the reference.
+DEFAULT_AGENT_REFERENCES = ("nsstc-tuned", "nsstc-tuned-gains")
 
+# ``results``: the training distribution's cases (paper starts, the mismatch plants) and
+# the noisy sensors; ``scenarios``: the other named scenarios, random-ic among them (the
+# agents were trained on its starts, but the paper's controllers were not tuned there);
+# ``off-distribution``: conditions outside the agents' training distribution.
 PRESETS = {
     "results": {
         "policies": RESULTS_POLICIES,
-        "scenarios": ["paper-zero", "paper-nonzero", "random-ic", "mismatch"],
+        "scenarios": ["paper-zero", "paper-nonzero", "mismatch", "noisy"],
         "episodes": 100,
         "out": "docs/figures",
         "report": "docs/RESULTS.md",
         "probes": True,
         "notes": str(ZOO_DIR / "NOTES.md"),
+        "links": {"Off the training distribution": "RESULTS_OFFDIST.md"},
     },
     "scenarios": {
         "policies": RESULTS_POLICIES,
-        "scenarios": ["mismatch", "wind", "noisy", "s-curve"],
+        "scenarios": ["random-ic", "wind", "s-curve"],
         "episodes": 100,
         "out": "docs/figures",
         "prefix": "scenarios_",
         "report": "docs/RESULTS_SCENARIOS.md",
         "probes": False,
     },
+    "off-distribution": {
+        "policies": ["nsstc", f"nsstc-designed=nsstc@{DESIGNED_PRESET}", "lqr", *AGENTS],
+        "scenarios": [s.name for s in OFF_DISTRIBUTION],
+        "episodes": 100,
+        "out": "docs/figures",
+        "prefix": "offdist_",
+        "report": "docs/RESULTS_OFFDIST.md",
+        "probes": False,
+        "off_distribution": True,
+    },
 }
+#: ``--preset all`` runs every preset in turn: the one command behind every results page.
+ALL_PRESETS = "all"
 
 
 def _downsample(traj) -> dict:
@@ -179,7 +226,7 @@ def policy_env_kwargs(spec: PolicySpec, env_kwargs: dict, duration: float | None
 
 
 def _check_scenarios(scenarios: Sequence[Scenario | str]) -> list[Scenario]:
-    out = [get_scenario(s) for s in scenarios]
+    out = [benchmark_scenario(s) for s in scenarios]
     names = [s.name for s in out]
     if len(set(names)) != len(names):
         raise ValueError(f"scenario names must be unique, got {names}")
@@ -191,16 +238,25 @@ def _scenario_kwargs(spec: PolicySpec, scenario: Scenario) -> dict:
     return {**spec.env_kwargs, "scenario": scenario}
 
 
-def _check_episode_starts(specs, scenarios, seed: int, options: dict | None) -> None:
+def _episode_horizon(env) -> float:
+    """The episode length [s] of a crane env (an agent env wraps the crane as ``.env``)."""
+    crane = env.unwrapped
+    return float(getattr(crane, "env", crane).episode_duration)
+
+
+def _check_episode_starts(cells: dict, scenarios, seed: int, options: dict | None) -> dict:
     """Make and reset every env once (scalar, cheap), so a bad condition fails before
-    the first batch rather than after hours."""
-    for spec in specs:
-        for sc in scenarios:
-            env = gym.make(spec.env_id, **_scenario_kwargs(spec, sc))
-            try:
-                env.reset(seed=seed, options=options)
-            finally:
-                env.close()
+    the first batch rather than after hours; returns each cell's episode length [s]."""
+    by_name = {sc.name: sc for sc in scenarios}
+    horizons = {}
+    for (label, name), spec in cells.items():
+        env = gym.make(spec.env_id, **_scenario_kwargs(spec, by_name[name]))
+        try:
+            env.reset(seed=seed, options=options)
+            horizons[(label, name)] = _episode_horizon(env)
+        finally:
+            env.close()
+    return horizons
 
 
 # Running --------------------------------------------------------------------------
@@ -245,17 +301,99 @@ def _uses_vector_env(spec: PolicySpec, scalar: bool) -> bool:
 class BenchmarkPlan:
     """A validated benchmark run (:func:`plan_benchmark`); :func:`run_plan` runs it."""
 
-    specs: list[PolicySpec]  # with the conditions applied to their env kwargs
+    specs: list[PolicySpec]  # one per label, with the run's conditions applied
     scenarios: list[Scenario]
     seeds: list[int]
     reference: str | None
     env_kwargs: dict
     options: dict | None
     scalar: bool
+    #: ``(label, scenario) -> spec`` run there, with its conditions; a cell that is
+    #: missing is a per-scenario policy without its file (``skipped``).
+    cells: dict = field(default_factory=dict)
+    skipped: list = field(default_factory=list)
+    agent_references: tuple = ()
+    horizons: dict = field(default_factory=dict)  # (label, scenario) -> episode length [s]
+    scenario_env_kwargs: dict = field(default_factory=dict)
+
+
+def tune_command(path: str, scenario: str) -> str:
+    """How to make the missing tuned-gains file ``path`` of ``scenario``, in words."""
+    from .tuning.report import SPACES
+
+    params = dict(SPACES).get(Path(path).parent.name)
+    if params is None:
+        return f"a baseline file at `{_display_path(path)}`"
+    return (
+        f"`python -m agents.tune gains --scenario {scenario} --params {' '.join(params)}` "
+        f"makes it (copy its best.yml to `{_display_path(path)}`)"
+    )
+
+
+def _display_path(path: str) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def _skip_record(label: str, scenario: str, path: str) -> dict:
+    return {
+        "policy": label,
+        "scenario": scenario,
+        "path": _display_path(path),
+        "command": tune_command(path, scenario),
+    }
+
+
+def _representatives(items, scenarios) -> tuple[list[PolicySpec], dict, list[dict]]:
+    """One spec per label, the ``(label, scenario)`` cells, and the skipped ones."""
+    specs, cells, skipped = [], {}, []
+    for item in items:
+        if isinstance(item, ScenarioPolicy):
+            unknown = [sc.name for sc in scenarios if sc.name not in {**item.specs, **item.missing}]
+            if unknown:
+                raise ValueError(
+                    f"policy {item.label!r} was not resolved for scenario(s) {unknown}; "
+                    "load it with load_scenario_policy for the run's scenarios"
+                )
+            present = [item.specs[sc.name] for sc in scenarios if sc.name in item.specs]
+            specs += present[:1]
+            cells.update({(item.label, n): s for n, s in item.specs.items()})
+            skipped += [
+                _skip_record(item.label, n, p) for n, p in item.missing.items()
+                if n in {sc.name for sc in scenarios}
+            ]  # fmt: skip
+        else:
+            specs.append(item)
+            cells.update({(item.label, sc.name): item for sc in scenarios})
+    return specs, cells, skipped
+
+
+def _condition_kwargs(
+    env_kwargs: dict, scenario_env_kwargs: dict, scenario: str, duration: float | None
+) -> dict:
+    """The run's conditions with the scenario's own (ValueError on a conflict)."""
+    own = scenario_env_kwargs.get(scenario, {})
+    clash = sorted(set(own) & set(env_kwargs))
+    if clash or (duration is not None and "episode_duration" in own):
+        raise ValueError(
+            f"scenario {scenario!r} sets {sorted(own)} itself; do not give "
+            f"{clash or ['duration']} for the run"
+        )
+    return {**env_kwargs, **own}
+
+
+def _conditioned_cells(cells, scenarios, env_kwargs, scenario_env_kwargs, duration) -> dict:
+    out = {}
+    for (label, name), spec in cells.items():
+        kwargs = _condition_kwargs(env_kwargs, scenario_env_kwargs, name, duration)
+        out[(label, name)] = replace(spec, env_kwargs=policy_env_kwargs(spec, kwargs, duration))
+    return out
 
 
 def plan_benchmark(
-    specs: Sequence[PolicySpec],
+    specs: Sequence[PolicySpec | ScenarioPolicy],
     scenarios: Sequence[Scenario | str],
     episodes: int,
     seed_start: int = BENCHMARK_SEED_START,
@@ -265,45 +403,77 @@ def plan_benchmark(
     env_kwargs: dict | None = None,
     options: dict | None = None,
     scalar: bool = False,
+    agent_references: Sequence[str] = (),
+    scenario_env_kwargs: dict | None = None,
 ) -> BenchmarkPlan:
     """Check the arguments of :func:`run_benchmark` (ValueError), including that every
-    policy's env takes the conditions and starts an episode with ``options``."""
+    policy's env takes the conditions and starts an episode with ``options``.
+
+    A :class:`~agents.policies.ScenarioPolicy` runs on the scenarios it has a file for;
+    the others are ``skipped``. ``scenario_env_kwargs`` maps a scenario name to env
+    kwargs of its own (``{"long-horizon": {"episode_duration": 30.0}}``)."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policy labels must be unique, got {labels}; use label=path")
     env_kwargs = dict(env_kwargs or {})
+    scenario_env_kwargs = dict(scenario_env_kwargs or {})
     if duration is not None and "episode_duration" in env_kwargs:
         raise ValueError("give the episode length once: duration or env_kwargs['episode_duration']")
-    check_conditions(specs, env_kwargs)
     scenarios = _check_scenarios(scenarios)
+    specs, cells, skipped = _representatives(specs, scenarios)
+    for own in [env_kwargs, *scenario_env_kwargs.values()]:
+        check_conditions(specs, own)
     seeds = [seed_start + k for k in range(episodes)]
     specs = [replace(s, env_kwargs=policy_env_kwargs(s, env_kwargs, duration)) for s in specs]
+    cells = _conditioned_cells(cells, scenarios, env_kwargs, scenario_env_kwargs, duration)
     options = dict(options) if options else None
-    _check_episode_starts(specs, scenarios, seeds[0], options)
-    reference = reference if reference in labels else None
-    return BenchmarkPlan(specs, scenarios, seeds, reference, env_kwargs, options, scalar)
+    horizons = _check_episode_starts(cells, scenarios, seeds[0], options)
+    present = {s.label for s in specs}
+    reference = reference if reference in present else None
+    agent_references = tuple(r for r in agent_references if r in present and r != reference)
+    return BenchmarkPlan(
+        specs, scenarios, seeds, reference, env_kwargs, options, scalar, cells, skipped,
+        agent_references, horizons, scenario_env_kwargs,
+    )  # fmt: skip
 
 
-def run_plan(plan: BenchmarkPlan, progress: bool = True) -> BenchmarkResult:
-    """Run every policy of ``plan`` on every scenario, episode ``k`` with seed ``k``."""
+def _new_result(plan: BenchmarkPlan) -> BenchmarkResult:
     result = BenchmarkResult(
         list(plan.specs), list(plan.scenarios), list(plan.seeds), reference=plan.reference
     )
+    result.agent_references = plan.agent_references
+    result.skipped = list(plan.skipped)
     result.conditions = {"env_kwargs": plan.env_kwargs, "options": plan.options or {}}
+    if plan.scenario_env_kwargs:
+        result.conditions["scenario_env_kwargs"] = plan.scenario_env_kwargs
+    result.cell_sources = {
+        f"{label} / {name}": spec.source
+        for (label, name), spec in plan.cells.items()
+        if spec.source != next(s.source for s in plan.specs if s.label == label)
+    }
+    return result
+
+
+def run_plan(plan: BenchmarkPlan, progress: bool = True) -> BenchmarkResult:
+    """Run every policy of ``plan`` on every scenario it has, episode ``k`` with seed ``k``."""
+    result = _new_result(plan)
     seeds = plan.seeds
-    total = len(plan.specs) * len(plan.scenarios) * len(seeds)
-    with tqdm(total=total, disable=not progress, unit="ep") as bar:
+    with tqdm(total=len(plan.cells) * len(seeds), disable=not progress, unit="ep") as bar:
         for spec in plan.specs:
             policy = spec.build()
             vector = _uses_vector_env(spec, plan.scalar)
             run = _vector_episodes if vector else _scalar_episodes
             for sc in plan.scenarios:
+                cell = plan.cells.get((spec.label, sc.name))
+                if cell is None:
+                    continue
+                horizon = plan.horizons[(spec.label, sc.name)]
                 bar.set_description(f"{spec.label} / {sc.name}")
-                outcomes = run(spec, policy, sc, seeds, plan.options, bar)
+                outcomes = run(cell, policy, sc, seeds, plan.options, bar)
                 for k, (seed, (traj, ret, reason)) in enumerate(zip(seeds, outcomes)):
-                    result.rows.append(_row(spec, sc, k, seed, traj, ret, reason))
+                    result.rows.append(_row(cell, sc, k, seed, traj, ret, reason, horizon))
                     if k == 0:
                         result.examples[(spec.label, sc.name)] = _downsample(traj)
     return result
@@ -346,10 +516,21 @@ def run_probes(result: BenchmarkResult) -> list[dict]:
     return rows
 
 
-def _row(spec, sc, k, seed, traj, ret, reason) -> dict:
-    from crane_gym.metrics import episode_metrics
+def episode_costs(metrics: dict) -> dict:
+    """The episode cost under each preset of :data:`~agents.results.COST_COLUMNS`, from
+    :func:`crane_gym.costs.cost_metrics`. Without a sliding variable its term is 0, as in
+    the envs' rewards (their ``xi`` is 0 without one)."""
+    from crane_gym.costs import episode_cost
 
-    metrics = episode_metrics(traj)
+    metrics = {"mae_xi": 0.0, **metrics}
+    return {column: episode_cost(name, metrics) for column, name in COST_COLUMNS.items()}
+
+
+def _row(spec, sc, k, seed, traj, ret, reason, horizon: float) -> dict:
+    from crane_gym.costs import cost_metrics
+
+    metrics = cost_metrics(traj, horizon)
+    metrics.update(episode_costs(metrics))
     row = {
         "policy": spec.label,
         "scenario": sc.name,
@@ -361,7 +542,22 @@ def _row(spec, sc, k, seed, traj, ret, reason) -> dict:
         "duration": float(traj.t[-1] - traj.t[0] + (traj.t[1] - traj.t[0])),
     }
     row.update({m: metrics.get(m, math.nan) for m in METRIC_COLUMNS})
+    if not has_sliding_variable(spec):  # the classical controllers record xi = 0
+        row.update(mae_xi=math.nan, mse_xi=math.nan)
     return row
+
+
+#: The controller of an agent env without a ``baseline`` keyword (the envs' default).
+AGENT_ENV_BASELINE = "nsstc"
+
+
+def has_sliding_variable(spec: PolicySpec) -> bool:
+    """Whether the policy's force comes from a sliding-mode controller (with ``xi``)."""
+    from baselines.registry import PAPER_CONTROLLERS
+
+    if spec.kind == "zero":
+        return False
+    return spec.env_kwargs.get("baseline", AGENT_ENV_BASELINE) in PAPER_CONTROLLERS
 
 
 # Command line ---------------------------------------------------------------
@@ -379,7 +575,12 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=TRUST_EPILOG,
         formatter_class=HelpFormatter,
     )
-    p.add_argument("--preset", choices=sorted(PRESETS), help="a named full configuration")
+    p.add_argument(
+        "--preset",
+        choices=[*sorted(PRESETS), ALL_PRESETS],
+        help=f"a named full configuration; {ALL_PRESETS}: each preset in turn, with the "
+        "other flags given (the command behind every results page)",
+    )
     p.add_argument(
         "--policies",
         nargs="+",
@@ -390,7 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scenarios",
         nargs="+",
-        help=f"from {sorted(SCENARIOS)} "
+        help=f"from {sorted(SCENARIOS)} or the off-distribution conditions "
+        f"{[s.name for s in OFF_DISTRIBUTION]} of agents.scenarios "
         f"(default: the preset's, else {' '.join(DEFAULT_SCENARIOS)})",
     )
     p.add_argument(
@@ -468,6 +670,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="policy label the paired differences compare against "
         f"(default: {DEFAULT_REFERENCE} when it is among the policies, else none)",
+    )
+    p.add_argument(
+        "--agent-references",
+        nargs="*",
+        default=None,
+        help="policy labels the trained agents are also compared against, in the same Holm "
+        f"family (default: those of {list(DEFAULT_AGENT_REFERENCES)} among the policies)",
     )
     p.add_argument(
         "--model-env",
@@ -580,6 +789,8 @@ def _resolve_args(args, parser):
     for key in ("policies", "scenarios", "episodes", "out", "prefix", "report", "probes", "notes"):
         if getattr(args, key) is None and key in preset:
             setattr(args, key, preset[key])
+    args.links = preset.get("links", {})
+    args.off_distribution = preset.get("off_distribution", False)
     args.policies = args.policies or list(DEFAULT_POLICIES)
     args.scenarios = args.scenarios or list(DEFAULT_SCENARIOS)
     args.episodes = DEFAULT_EPISODES if args.episodes is None else args.episodes
@@ -591,17 +802,45 @@ def _resolve_args(args, parser):
         parser.error(f"--duration must be > 0, got {args.duration}")
     _check_prefix(Path(args.out), args.prefix, parser)
     try:
-        scenarios = [get_scenario(n) for n in args.scenarios]
-        specs = [load_policy_spec(p, args.model_env) for p in args.policies]
-        for spec in specs:
-            check_env_id(spec.env_id)
+        scenarios = [benchmark_scenario(n) for n in args.scenarios]
+        specs = _load_policies(args.policies, [s.name for s in scenarios], args.model_env)
         args.env_kwargs, args.options = _conditions(args)
     except ValueError as exc:
         parser.error(str(exc))
     if args.torch_threads < 1:
         parser.error(f"--torch-threads must be >= 1, got {args.torch_threads}")
     args.reference = _resolve_reference(args, specs, parser)
+    args.agent_references = _resolve_agent_references(args, specs, parser)
+    args.scenario_env_kwargs = {
+        s.name: CONDITION_ENV_KWARGS[s.name] for s in scenarios if s.name in CONDITION_ENV_KWARGS
+    }
     return specs, scenarios
+
+
+def _load_policies(texts, scenario_names, model_env) -> list[PolicySpec | ScenarioPolicy]:
+    """The ``--policies`` entries; one with ``{scenario}`` in its path per scenario."""
+    out = []
+    for text in texts:
+        if is_scenario_policy(text):
+            item = load_scenario_policy(text, scenario_names, model_env)
+            envs = [s.env_id for s in item.specs.values()]
+        else:
+            item = load_policy_spec(text, model_env)
+            envs = [item.env_id]
+        for env_id in envs:
+            check_env_id(env_id)
+        out.append(item)
+    return out
+
+
+def _resolve_agent_references(args, specs, parser) -> tuple[str, ...]:
+    labels = [s.label for s in specs]
+    if args.agent_references is None:
+        return tuple(r for r in DEFAULT_AGENT_REFERENCES if r in labels)
+    unknown = [r for r in args.agent_references if r not in labels]
+    if unknown:
+        parser.error(f"--agent-references {unknown} are not policies of this run: {labels}")
+    return tuple(args.agent_references)
 
 
 def command_line(argv: Sequence[str]) -> str:
@@ -609,20 +848,41 @@ def command_line(argv: Sequence[str]) -> str:
     return shlex.join(["python", "-m", "agents.benchmark", *argv])
 
 
+def _each_preset(argv: list[str]) -> int:
+    """``--preset all``: every preset in turn with the other arguments."""
+    rest, skip = [], False
+    for item in argv:
+        if skip or item == "--preset":
+            skip = not skip
+            continue
+        if not item.startswith("--preset="):
+            rest.append(item)
+    for name in PRESETS:
+        print(f"preset {name}", flush=True)
+        code = main(["--preset", name, *rest])
+        if code:
+            return code
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    if args.preset == ALL_PRESETS:
+        return _each_preset(argv)
     specs, scenarios = _resolve_args(args, parser)
     started = time.perf_counter()
     try:
         plan = plan_benchmark(
             specs, scenarios, args.episodes, args.seed_start, args.duration, args.reference,
             env_kwargs=args.env_kwargs, options=args.options, scalar=args.scalar,
+            agent_references=args.agent_references,
+            scenario_env_kwargs=args.scenario_env_kwargs,
         )  # fmt: skip
     except ValueError as exc:
         parser.error(str(exc))
-    if any(s.kind == "model" for s in specs):
+    if any(s.kind == "model" for s in plan.specs):
         import torch
 
         torch.set_num_threads(args.torch_threads)
@@ -639,6 +899,8 @@ def main(argv: list[str] | None = None) -> int:
         report=Path(args.report) if args.report else None,
         plots=args.plots,
         notes_file=Path(args.notes) if args.notes else None,
+        links=args.links,
+        off_distribution=args.off_distribution,
     )
     print(f"benchmark of {len(result.rows)} episodes took {time.perf_counter() - started:.0f} s")
     for path in written:

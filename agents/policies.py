@@ -47,12 +47,16 @@ from .normalization import load_stats
 __all__ = [
     "BASELINE_ENV_ID",
     "BASELINE_FILE_KEYS",
+    "SCENARIO_FIELD",
     "PolicySpec",
+    "ScenarioPolicy",
     "ZeroPolicy",
     "baseline_names",
     "batch_predictor",
     "float64_policy",
+    "is_scenario_policy",
     "load_policy_spec",
+    "load_scenario_policy",
     "read_baseline_file",
 ]
 
@@ -314,3 +318,42 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
         source=str(path),
         config=config,
     )
+
+
+#: A policy file path holding this is resolved per scenario (``agents/tuned/{scenario}/...``).
+SCENARIO_FIELD = "{scenario}"
+
+
+@dataclass
+class ScenarioPolicy:
+    """A policy whose baseline file depends on the scenario (:data:`SCENARIO_FIELD` in
+    its path): ``specs`` where the file exists, ``missing`` the paths where it does not."""
+
+    label: str
+    text: str
+    specs: dict[str, PolicySpec]
+    missing: dict[str, str]
+
+
+def is_scenario_policy(text: str) -> bool:
+    """Whether ``text`` (a ``--policies`` entry) names a per-scenario file."""
+    return SCENARIO_FIELD in text
+
+
+def load_scenario_policy(text: str, scenarios, default_env: str | None = None) -> ScenarioPolicy:
+    """Resolve ``text`` for each scenario name; ValueError without a ``label=`` (the
+    label must be the same on every scenario) or for a file that exists but is invalid."""
+    label, sep, rest = text.partition("=")
+    if not sep or not label.strip() or SCENARIO_FIELD in label:
+        raise ValueError(
+            f"policy {text!r} with {SCENARIO_FIELD} in its path needs a label: label=name@path"
+        )
+    specs, missing = {}, {}
+    for name in scenarios:
+        resolved = rest.replace(SCENARIO_FIELD, name)
+        path = resolved.partition("@")[2] or resolved
+        if Path(path).exists():
+            specs[name] = load_policy_spec(f"{label}={resolved}", default_env)
+        else:
+            missing[name] = path
+    return ScenarioPolicy(label.strip(), text, specs, missing)

@@ -22,25 +22,37 @@ from crane_gym.metrics import SETTLING_FRACTION, TRACKING_METRICS
 
 from .atomic import atomic_savefig, atomic_write_text
 from .provenance import SOURCE_MODULES
-from .results import BETTER, WORSE, Analysis, BenchmarkResult, Comparison
+from .results import BETTER, COST_COLUMNS, WORSE, Analysis, BenchmarkResult, Comparison
 from .scenarios import SCENARIOS, start_text
 from .stats import ALPHA, CONFIDENCE, MIN_PAIRS
+from .verdicts import (
+    AGENT_VERDICTS,
+    named_agent_verdicts,
+    off_distribution_rule,
+    off_distribution_verdicts,
+)
 
 __all__ = ["agent_verdicts", "markdown_tables", "write_outputs"]
 
-#: Columns of the per-policy Markdown table (metric, header, unit).
+#: Columns of the per-policy Markdown table (metric, header, unit): the paper's criteria
+#: (eqs. 48-49) of every signal, the force's peak and chattering, and the episode costs.
 TABLE_METRICS = (
     ("mae_position", "MAE x-x_d", "m"),
     ("mse_position", "MSE x-x_d", "m²"),
     ("mae_hook", "MAE θh", "rad"),
+    ("mse_hook", "MSE θh", "rad²"),
     ("mae_payload", "MAE θp", "rad"),
     ("mse_payload", "MSE θp", "rad²"),
     ("mae_force", "MAE F", "N"),
+    ("mse_force", "MSE F", "N²"),
+    ("mae_xi", "MAE ξ", "-"),
+    ("mse_xi", "MSE ξ", "-"),
     ("peak_force", "peak F", "N"),
     ("force_total_variation", "TV(F)", "N"),
-    ("residual_payload", "resid. θp", "rad"),
-    ("late_position_error", "late abs(x-x_d)", "m"),
+    *((column, f"cost {name}", "-") for column, name in COST_COLUMNS.items()),
 )
+#: A cell of a metric the policy does not have (``xi`` without a sliding surface).
+NONE_CELL = "-"
 #: Metrics of the verdicts.
 HEADLINE = (
     *TRACKING_METRICS,
@@ -115,6 +127,9 @@ def metadata(result: BenchmarkResult, command: str) -> dict:
         "confidence": CONFIDENCE,
         "seeds": result.seeds,
         "reference": result.reference,
+        "agent_references": list(result.agent_references),
+        "skipped": result.skipped,
+        "per_scenario_sources": {k: _relative(v) for k, v in result.cell_sources.items()},
         "policies": [
             {
                 "label": s.label,
@@ -173,13 +188,17 @@ def family_text(analysis: Analysis) -> str:
     fam = analysis.family()
     if not fam["tests"]:
         return "No paired tests (no reference policy in this run)."
+    parts = [
+        f"{n} tests of {_count(fam['policies_by_reference'][ref], 'policy', 'policies')} "
+        f"against {ref}"
+        for ref, n in fam["tests_by_reference"].items()
+    ]
     return (
         f"Multiple testing: Holm correction over the family of all {fam['tests']} paired tests "
-        f"of this report, that is the Wilcoxon signed-rank test on "
+        f"of this report ({'; '.join(parts)}), that is the Wilcoxon signed-rank test on "
         f"{_count(fam['wilcoxon_metrics'], 'metric')} and the exact McNemar test on success, "
-        f"for {_count(fam['policies'], 'policy', 'policies')} against {fam['reference']} on "
-        f"{_count(fam['scenarios'], 'scenario')}. A mark needs a Holm-adjusted p < {ALPHA:.2g} "
-        f"and at least {MIN_PAIRS} pairs." + _floor_text(analysis)
+        f"on {_count(fam['scenarios'], 'scenario')}. A mark needs a Holm-adjusted p < "
+        f"{ALPHA:.2g} and at least {MIN_PAIRS} pairs." + _floor_text(analysis)
     )
 
 
@@ -204,17 +223,33 @@ def _means_index(analysis: Analysis) -> dict:
     return {(r.scenario, r.policy, r.metric): r for r in analysis.means}
 
 
+def _ran(result: BenchmarkResult, label: str, scenario: str) -> bool:
+    return result.values(label, scenario, "mae_position").size > 0
+
+
 def policy_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
+    """Mean and interval of every :data:`TABLE_METRICS` column, per policy that ran here."""
     idx = _means_index(analysis)
     head = ["policy", *[f"{h} [{u}]" for _, h, u in TABLE_METRICS]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for spec in result.specs:
+        if not _ran(result, spec.label, scenario):
+            continue
         cells = [spec.label]
         for metric, _, _ in TABLE_METRICS:
             r = idx.get((scenario, spec.label, metric))
-            cells.append("n/a" if r is None else _interval(r.mean, r.ci_low, r.ci_high))
+            cells.append(NONE_CELL if r is None else _interval(r.mean, r.ci_low, r.ci_high))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def skipped_lines(result: BenchmarkResult, scenario: str | None = None) -> list[str]:
+    """One line per per-scenario policy left out (of ``scenario``, or of any)."""
+    return [
+        f"- {s['policy']} is left out of {s['scenario']}: no `{s['path']}`; {s['command']}."
+        for s in result.skipped
+        if scenario is None or s["scenario"] == scenario
+    ]
 
 
 def settling_success_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
@@ -246,21 +281,27 @@ def paired_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> 
     rows = [c for c in analysis.comparisons if c.scenario == scenario]
     if not rows:
         return "_no reference policy in this run_"
-    head = ["policy", "metric", f"Δ mean [{CONFIDENCE:.0%} BCa CI]", "r", "win rate",
+    head = ["policy", "vs", "metric", f"Δ mean [{CONFIDENCE:.0%} BCa CI]", "r", "win rate",
             "p (Holm)", "mark"]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in rows:
         delta, r = _effect_cells(c)
         mark = MARKS.get(c.verdict, "") if analysis.enough_pairs else ""
-        cells = [c.policy, c.metric, delta, r, f"{c.win_rate:.2f}", fmt_p(c.p_holm), mark]
+        cells = [c.policy, c.reference, c.metric, delta, r, f"{c.win_rate:.2f}",
+                 fmt_p(c.p_holm), mark]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def _paired_legend(reference: str, marks: bool) -> str:
+def _paired_legend(reference: str, marks: bool, agent_references=()) -> str:
     mark_text = "✔ significantly better, ✘ significantly worse" if marks else "no marks"
+    also = (
+        f" (the trained agents also vs {', '.join(agent_references)}, column vs)"
+        if agent_references
+        else ""
+    )
     return (
-        f"Paired comparisons vs {reference} on the same seeds (Δ = policy − {reference}; "
+        f"Paired comparisons vs {reference}{also} on the same seeds (Δ = policy − reference; "
         "lower is better, success higher). Δ mean with its seeded bootstrap (BCa) "
         f"{CONFIDENCE:.0%} interval; r: matched-pairs rank-biserial correlation (−1: lower on "
         "every seed; zero differences dropped, as in the test); win rate: share of seeds where "
@@ -288,6 +329,7 @@ def markdown_tables(
             "episodes:\n"
         )
         parts.append(policy_table(result, analysis, sc.name) + "\n")
+        parts += [line + "\n" for line in skipped_lines(result, sc.name)]
         horizon = next((s.horizon for s in analysis.settling if s.scenario == sc.name), None)
         parts.append(
             f"Settling time ({SETTLING_FRACTION:.0%} band): a run that never settles is censored "
@@ -298,7 +340,9 @@ def markdown_tables(
         )
         parts.append(settling_success_table(result, analysis, sc.name) + "\n")
         if result.reference:
-            parts.append(_paired_legend(result.reference, analysis.enough_pairs))
+            parts.append(
+                _paired_legend(result.reference, analysis.enough_pairs, result.agent_references)
+            )
             parts.append(paired_table(result, analysis, sc.name) + "\n")
     return "\n".join(parts)
 
@@ -326,6 +370,9 @@ def agent_verdicts(result: BenchmarkResult, analysis: Analysis | None = None) ->
     lines = []
     for spec in result.specs:
         if spec.kind != "model":
+            continue
+        if spec.label in AGENT_VERDICTS:
+            lines += named_agent_verdicts(result, analysis, spec.label)
             continue
         for sc in result.scenarios:
             v = {m: analysis.comparison(spec.label, sc.name, m).verdict for m in HEADLINE}
@@ -629,13 +676,53 @@ def _method(result: BenchmarkResult, analysis: Analysis) -> list[str]:
         "the range of the data. Settling time is censored at the horizon where a run never "
         "settles (Kaplan–Meier); success rates carry Clopper–Pearson intervals.",
     ]
+    lines += _cost_lines(result)
     if ref:
+        also = (
+            f" The trained agents are also tested against {', '.join(result.agent_references)} "
+            "on every scenario that has them."
+            if result.agent_references
+            else ""
+        )
         lines.append(
             f"- Against {ref}, per seed: the two-sided Wilcoxon signed-rank test with the "
             "rank-biserial correlation and the win rate, beside the BCa interval of the mean "
-            "difference; success by the exact McNemar test. " + family_text(analysis)
+            f"difference; success by the exact McNemar test.{also} " + family_text(analysis)
         )
     return [*lines, ""]
+
+
+def _cost_lines(result: BenchmarkResult) -> list[str]:
+    """What the cost columns are, and which per-scenario files the run used."""
+    names = ", ".join(f"`{name}`" for name in COST_COLUMNS.values())
+    lines = [
+        f"- Cost columns: the episode cost of each named preset of `crane_gym.costs` ({names}; "
+        "`episode_cost` of `cost_metrics` on the 1 kHz record, with the episode's horizon). "
+        "The envs' rewards are these costs per second, so they compare every policy on what "
+        "the agents optimise. A policy without a sliding variable adds 0 for ξ, as in the "
+        "envs' rewards; its ξ columns show -."
+    ]
+    if result.cell_sources or result.skipped:
+        lines.append(
+            "- Per-scenario policies (a `{scenario}` in the file path) use the scenario's own "
+            "file; where it does not exist the policy is left out of that scenario"
+            + (":" if result.skipped else " (every scenario of this run has its file).")
+        )
+        lines += [f"  {line}" for line in skipped_lines(result)]
+    return lines
+
+
+def off_distribution_section(result: BenchmarkResult, analysis: Analysis) -> list[str]:
+    """The rule and one verdict line per (agent, condition)."""
+    warning = sample_size_warning(analysis)
+    lines = off_distribution_verdicts(result, analysis)
+    return [
+        "## Off the training distribution\n",
+        "Each condition leaves the agents' training distribution in one way (the scenario "
+        "descriptions under Tables say how). " + off_distribution_rule() + "\n",
+        warning or "\n".join(lines) or "_no trained agents in this run_",
+        "",
+    ]
 
 
 def report_markdown(
@@ -645,6 +732,8 @@ def report_markdown(
     figures: dict,
     report_path: Path,
     notes: str = "",
+    links: dict | None = None,
+    off_distribution: bool = False,
 ) -> str:
     rel = {
         sc: [os.path.relpath(p, report_path.parent) for p in paths] for sc, paths in figures.items()
@@ -654,7 +743,9 @@ def report_markdown(
     parts = [
         "# Results: trained agents against the paper's controllers\n",
         f"Generated by `{command}`; do not edit by hand. {provenance_text(result)}\n",
+        *[f"See also: [{title}]({path}).\n" for title, path in (links or {}).items()],
         *_method(result, analysis),
+        *(off_distribution_section(result, analysis) if off_distribution else []),
         "## Who wins what\n",
         "Lowest mean over the seeds of each scenario (the zero policy left out); where a "
         "mechanism in the winner's design explains the win, the words after its name say "
@@ -689,6 +780,8 @@ def write_outputs(
     report: Path | None = None,
     plots: bool = True,
     notes_file: Path | None = None,
+    links: dict | None = None,
+    off_distribution: bool = False,
 ) -> list[Path]:
     """Write CSV, JSON, Markdown tables, figures and (optionally) the report."""
     out = Path(out)
@@ -702,6 +795,8 @@ def write_outputs(
     written += [p for paths in figures.values() for p in paths]
     if report is not None:
         notes = notes_file.read_text() if notes_file and notes_file.is_file() else ""
-        text = report_markdown(result, analysis, command, figures, report, notes)
+        text = report_markdown(
+            result, analysis, command, figures, report, notes, links, off_distribution
+        )
         written.append(atomic_write_text(report, text))
     return written

@@ -28,12 +28,14 @@ from .stats import (
     mcnemar_exact,
     mean_ci,
     paired_difference,
+    paired_relative_difference,
     settling_survival,
     signed_rank_test,
 )
 
 __all__ = [
     "BETTER",
+    "COST_COLUMNS",
     "METRIC_COLUMNS",
     "NO_DIFFERENCE",
     "PAIRED_METRICS",
@@ -47,7 +49,11 @@ __all__ = [
     "SuccessSummary",
 ]
 
-#: Per-episode metric columns, in output order (from ``crane_gym.metrics``).
+#: Episode cost columns: ``column -> crane_gym.costs`` preset (the envs' rewards are
+#: these costs per second, so they compare every policy on what the agents optimise).
+COST_COLUMNS = {"cost_paper": "paper", "cost_tracking": "tracking"}
+#: Per-episode metric columns, in output order (from ``crane_gym.metrics`` and
+#: ``crane_gym.costs``).
 METRIC_COLUMNS = (
     *TRACKING_METRICS,
     "mae_force",
@@ -63,14 +69,18 @@ METRIC_COLUMNS = (
     "force_total_variation",
     "final_position_error",
     "late_position_error",
+    *COST_COLUMNS,
     "success",
 )
-#: Metrics compared pairwise against the reference by the Wilcoxon test (lower is better).
+#: Metrics compared pairwise against the reference by the Wilcoxon test (lower is better);
+#: ``mae_xi`` only where both policies have a sliding variable.
 PAIRED_METRICS = (
     *TRACKING_METRICS,
     "peak_force",
     "mae_force",
+    "mae_xi",
     "force_total_variation",
+    *COST_COLUMNS,
 )
 SETTLING = "settling_time"
 SUCCESS = "success"
@@ -188,7 +198,7 @@ class Analysis:
         return len(self.comparisons)
 
     def family(self) -> dict:
-        """What the Holm correction ran over."""
+        """What the Holm correction ran over: every reference's tests in one family."""
         rows = self.comparisons
         return {
             "tests": len(rows),
@@ -197,15 +207,24 @@ class Analysis:
             "policies": sorted({r.policy for r in rows}),
             "scenarios": sorted({r.scenario for r in rows}),
             "reference": self.reference,
+            "tests_by_reference": {
+                ref: sum(r.reference == ref for r in rows)
+                for ref in dict.fromkeys(r.reference for r in rows)
+            },
+            "policies_by_reference": {
+                ref: sorted({r.policy for r in rows if r.reference == ref})
+                for ref in dict.fromkeys(r.reference for r in rows)
+            },
         }
 
-    def comparison(self, policy: str, scenario: str, metric: str) -> Comparison | None:
+    def comparison(
+        self, policy: str, scenario: str, metric: str, reference: str | None = None
+    ) -> Comparison | None:
+        """The test of ``policy`` against ``reference`` (default: the main reference)."""
+        reference = self.reference if reference is None else reference
+        key = (policy, scenario, metric, reference)
         return next(
-            (
-                r
-                for r in self.comparisons
-                if (r.policy, r.scenario, r.metric) == (policy, scenario, metric)
-            ),
+            (r for r in self.comparisons if (r.policy, r.scenario, r.metric, r.reference) == key),
             None,
         )
 
@@ -245,6 +264,21 @@ class BenchmarkResult:
     conditions: dict = field(default_factory=dict)
     #: Metrics fingerprint and source hashes (:func:`agents.provenance.run_provenance`).
     provenance: dict = field(default_factory=run_provenance)
+    #: The trained agents are also compared against these labels (same Holm family).
+    agent_references: tuple = ()
+    #: Per-scenario policies left out of a scenario: policy, scenario, path, command.
+    skipped: list[dict] = field(default_factory=list)
+    #: ``"label / scenario" -> source`` where a per-scenario policy's file differs.
+    cell_sources: dict = field(default_factory=dict)
+
+    def relative_difference(self, policy: str, reference: str, scenario: str, metric: str):
+        """Mean over the seeds of ``(policy - reference) / reference`` with its bootstrap
+        interval (:func:`agents.stats.paired_relative_difference`); ``None`` if undefined."""
+        a = self.values(policy, scenario, metric)
+        b = self.values(reference, scenario, metric)
+        if a.size == 0 or a.size != b.size:
+            return None
+        return paired_relative_difference(a, b)
 
     def values(self, policy: str, scenario: str, metric: str) -> np.ndarray:
         rows = [r for r in self.rows if r["policy"] == policy and r["scenario"] == scenario]
@@ -300,22 +334,27 @@ class BenchmarkResult:
                     scenario, policy, s.n, s.events, s.horizon, s.median, s.restricted_mean
                 )
 
-    def _comparisons(self) -> list[Comparison]:
-        if self.reference is None:
-            return []
-        untested = []
+    def tested_pairs(self):
+        """``(scenario, policy, reference)`` of every paired test: each policy against
+        the reference, each trained agent also against every agent reference."""
+        agents = {s.label for s in self.specs if s.kind == "model"}
         for scenario, policy in self._cells():
-            if policy == self.reference:
-                continue
+            if self.reference is not None and policy != self.reference:
+                yield scenario, policy, self.reference
+            if policy in agents:
+                for ref in self.agent_references:
+                    yield scenario, policy, ref
+
+    def _comparisons(self) -> list[Comparison]:
+        untested = []
+        for scenario, policy, reference in self.tested_pairs():
             for metric in (*PAIRED_METRICS, SUCCESS):
                 a = self.values(policy, scenario, metric)
-                b = self.values(self.reference, scenario, metric)
+                b = self.values(reference, scenario, metric)
                 if a.size == 0 or a.size != b.size or np.isnan(a).any() or np.isnan(b).any():
                     continue
                 test = _mcnemar if metric == SUCCESS else _wilcoxon
-                untested.append(
-                    test(Comparison.key(scenario, policy, self.reference, metric), a, b)
-                )
+                untested.append(test(Comparison.key(scenario, policy, reference, metric), a, b))
         adjusted = holm([c.p_value for c in untested])
         return [
             replace(c, p_holm=p, verdict=_verdict(p, c.improvement, c.n))

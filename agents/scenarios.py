@@ -17,14 +17,19 @@ Seed ranges are kept apart, so nothing is evaluated on the seeds it was trained 
 
 from __future__ import annotations
 
-from crane_gym.scenarios import SCENARIOS, Scenario, get_scenario
+from dataclasses import replace
+
+from crane_gym.scenarios import SCENARIOS, ParameterRanges, Scenario, get_scenario
 
 __all__ = [
     "BENCHMARK_SEED_START",
+    "CONDITION_ENV_KWARGS",
     "EVAL_SEED_START",
+    "OFF_DISTRIBUTION",
     "SCENARIOS",
     "TUNE_SEED_START",
     "Scenario",
+    "benchmark_scenario",
     "get_scenario",
     "start_only",
     "start_text",
@@ -33,6 +38,65 @@ __all__ = [
 EVAL_SEED_START = 10_000
 TUNE_SEED_START = 100_000
 BENCHMARK_SEED_START = 1_000_000
+
+# Off the agents' training distribution ---------------------------------------------
+# The agents train on the mismatch scenario's plant draws, from paper-zero, paper-nonzero
+# and random-ic starts, to targets in 0.5..1.5 m, over 10 s. Each condition below keeps
+# the mismatch plants and the random-ic starts and leaves that distribution in one way.
+_TRAINING = replace(
+    SCENARIOS["random-ic"],
+    name="training-like",
+    parameter_ranges=SCENARIOS["mismatch"].parameter_ranges,
+)
+#: Wider than training: masses x0.5..2, ropes x0.4..1.8, friction x0.3..2.
+WIDE_PLANT = ParameterRanges(
+    {
+        "m_h": (0.5, 2.0),
+        "m_p": (0.5, 2.0),
+        "L1": (0.4, 1.8),
+        "L2": (0.4, 1.8),
+        "alpha1": (0.3, 2.0),
+        "alpha2": (0.3, 2.0),
+        "alpha3": (0.3, 2.0),
+    }
+)
+OFF_DISTRIBUTION = (
+    replace(
+        _TRAINING,
+        name="wide-plant",
+        description="Random-ic starts, plant drawn wider than training: masses x0.5..2, "
+        "ropes x0.4..1.8, friction x0.3..2.",
+        parameter_ranges=WIDE_PLANT,
+    ),
+    replace(
+        _TRAINING,
+        name="far-target",
+        description="Random-ic starts, mismatch plants, target 2 m (training: 0.5..1.5 m).",
+        target=2.0,
+    ),
+    replace(
+        _TRAINING,
+        name="near-target",
+        description="Random-ic starts, mismatch plants, target 0.25 m (training: 0.5..1.5 m).",
+        target=0.25,
+    ),
+    replace(
+        _TRAINING,
+        name="long-horizon",
+        description="Random-ic starts, mismatch plants, 1 m target, 30 s episodes "
+        "(training: 10 s).",
+    ),
+)
+#: Env kwargs a condition needs beyond its Scenario (the episode length is an env keyword).
+CONDITION_ENV_KWARGS = {"long-horizon": {"episode_duration": 30.0}}
+_CONDITIONS = {s.name: s for s in OFF_DISTRIBUTION}
+
+
+def benchmark_scenario(name: str | Scenario) -> Scenario:
+    """A registered scenario or an off-distribution condition, by name."""
+    if isinstance(name, str) and name in _CONDITIONS:
+        return _CONDITIONS[name]
+    return get_scenario(name)
 
 
 def start_only(scenario: Scenario) -> bool:

@@ -37,6 +37,7 @@ __all__ = [
     "mcnemar_exact",
     "mean_ci",
     "paired_difference",
+    "paired_relative_difference",
     "restricted_mean",
     "settling_survival",
     "signed_rank_test",
@@ -163,6 +164,18 @@ def paired_difference(values, baseline, seed: int = 0, confidence: float = CONFI
     a, b = _pair(values, baseline)
     with np.errstate(invalid="ignore"):
         return _bootstrap_mean(a - b, seed, confidence)
+
+
+def paired_relative_difference(
+    values, baseline, seed: int = 0, confidence: float = CONFIDENCE
+) -> Interval | None:
+    """Mean of ``(values - baseline) / baseline`` over the pairs (``-0.2``: 20 % lower on
+    average) with its bootstrap interval; ``None`` where a baseline value is 0 or
+    either side is not finite (the ratio is undefined)."""
+    a, b = _pair(values, baseline)
+    if not (np.isfinite(a).all() and np.isfinite(b).all()) or (b == 0).any():
+        return None
+    return _bootstrap_mean((a - b) / b, seed, confidence)
 
 
 def _differences(a: np.ndarray, b: np.ndarray) -> np.ndarray:

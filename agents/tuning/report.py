@@ -67,12 +67,14 @@ class Campaign:
     jobs: int = 2
 
 
-_SPACES = (
+#: The searched spaces: ``(label, params)``; a space's best set is
+#: ``agents/tuned/<scenario>/<label>/best.yml``.
+SPACES = (
     ("theta-gamma", ("theta", "gamma")),
     ("gains", ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")),
 )
 CAMPAIGNS = {
-    "docs": Campaign(("paper-zero", "paper-nonzero", "mismatch", "noisy", "wind"), _SPACES),
+    "docs": Campaign(("paper-zero", "paper-nonzero", "mismatch", "noisy", "wind"), SPACES),
 }
 
 

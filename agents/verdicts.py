@@ -1,0 +1,235 @@
+"""The shipped agents' verdicts, from the Holm-corrected paired tests of an analysis.
+
+* ``tuning`` (a theta/gamma tuner of NSSTC, trained on the paper cost): its target is a
+  paper cost significantly below nsstc's with a position MAE not significantly worse;
+  the verdict also states the force/xi trade-off and the paper cost against
+  ``nsstc-tuned`` (the scenario's best fixed theta/gamma).
+* ``shaping`` (a reference-shaping agent): on :data:`SHAPING_SCENARIOS`, a position
+  MAE at least :data:`SHAPING_POSITION_GAIN` below nsstc's (mean paired relative
+  difference), a significantly lower payload MAE, a peak force not significantly
+  larger, and a tracking cost significantly below ``nsstc-tuned-gains``'s.
+* Off the training distribution (:func:`off_distribution_fails`): an agent fails a
+  condition where it is significantly worse than nsstc on position or payload MAE by
+  more than :data:`OFF_DISTRIBUTION_TOLERANCE` (mean paired relative difference).
+
+Every number in a verdict comes from the analysis; the words are fixed here.
+"""
+
+from __future__ import annotations
+
+from .results import BETTER, WORSE, Analysis, BenchmarkResult
+
+__all__ = [
+    "OFF_DISTRIBUTION_METRICS",
+    "OFF_DISTRIBUTION_TOLERANCE",
+    "SHAPING_POSITION_GAIN",
+    "SHAPING_SCENARIOS",
+    "TUNED_REFERENCE",
+    "TUNED_GAINS_REFERENCE",
+    "named_agent_verdicts",
+    "off_distribution_fails",
+    "off_distribution_rule",
+    "off_distribution_verdicts",
+]
+
+#: The scenario's best fixed theta/gamma and best fixed gains (per-scenario policies).
+TUNED_REFERENCE = "nsstc-tuned"
+TUNED_GAINS_REFERENCE = "nsstc-tuned-gains"
+SHAPING_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
+#: Position MAE the shaping agent must remove, as a share of nsstc's (mean paired).
+SHAPING_POSITION_GAIN = 0.20
+OFF_DISTRIBUTION_METRICS = ("mae_position", "mae_payload")
+#: Mean paired relative increase over nsstc beyond which a significant loss fails.
+OFF_DISTRIBUTION_TOLERANCE = 0.05
+
+_WORDS = {
+    "mae_position": "position MAE",
+    "mae_payload": "payload MAE",
+    "mae_force": "force MAE",
+    "mae_xi": "xi MAE",
+    "peak_force": "peak force",
+    "cost_paper": "paper cost",
+    "cost_tracking": "tracking cost",
+}
+
+
+class _Cell:
+    """The tests of one agent on one scenario against one reference."""
+
+    def __init__(self, result: BenchmarkResult, analysis: Analysis, agent, scenario, reference):
+        self.result, self.analysis = result, analysis
+        self.agent, self.scenario, self.reference = agent, scenario, reference
+
+    def verdict(self, metric: str) -> str | None:
+        c = self.analysis.comparison(self.agent, self.scenario, metric, self.reference)
+        return None if c is None else c.verdict
+
+    def relative(self, metric: str):
+        return self.result.relative_difference(self.agent, self.reference, self.scenario, metric)
+
+    def text(self, metric: str) -> str:
+        """``position MAE -23 % [-25, -21] vs nsstc (significantly lower)``."""
+        words = _WORDS.get(metric, metric)
+        change = _pct(self.relative(metric))
+        return f"{words} {change} vs {self.reference} ({_significance(self.verdict(metric))})"
+
+    @property
+    def present(self) -> bool:
+        return self.result.values(self.reference, self.scenario, "mae_position").size > 0
+
+
+def _pct(interval) -> str:
+    if interval is None or interval.mean is None:
+        return "n/a"
+    if interval.low is None:
+        return f"{100 * interval.mean:+.3g} %"
+    return f"{100 * interval.mean:+.3g} % [{100 * interval.low:+.3g}, {100 * interval.high:+.3g}]"
+
+
+def _significance(verdict: str | None) -> str:
+    if verdict is None:
+        return "not tested"
+    return {BETTER: "significantly lower", WORSE: "significantly higher"}.get(
+        verdict, "not significantly different"
+    )
+
+
+def _meets(ok: bool) -> str:
+    return "meets" if ok else "does not meet"
+
+
+def _missing(result: BenchmarkResult, reference: str, scenario: str) -> str:
+    skipped = [s for s in result.skipped if (s["policy"], s["scenario"]) == (reference, scenario)]
+    why = f"; {skipped[0]['command']}" if skipped else ""
+    return f"no {reference} on {scenario}{why}"
+
+
+def _direction(interval) -> str:
+    if interval is None or interval.mean is None:
+        return "changes"
+    return "lowers" if interval.mean < 0 else "raises"
+
+
+def tuning_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scenario: str) -> str:
+    ref = _Cell(result, analysis, agent, scenario, result.reference)
+    ok = ref.verdict("cost_paper") == BETTER and ref.verdict("mae_position") != WORSE
+    trade = "; ".join(
+        f"it {_direction(ref.relative(m))} {ref.text(m)}" for m in ("mae_force", "mae_xi")
+    )
+    return (
+        f"- **{agent}** on **{scenario}**: {_meets(ok)} its target (paper cost significantly "
+        f"below {ref.reference}'s, position MAE not significantly worse): "
+        f"{ref.text('cost_paper')}, {ref.text('mae_position')}. Trade-off: {trade}. "
+        "Against the scenario's best fixed theta/gamma: "
+        f"{_tuned_cost(result, analysis, agent, scenario)}."
+    )
+
+
+def _tuned_cost(result: BenchmarkResult, analysis: Analysis, agent: str, scenario: str) -> str:
+    tuned = _Cell(result, analysis, agent, scenario, TUNED_REFERENCE)
+    if not tuned.present:
+        return _missing(result, TUNED_REFERENCE, scenario)
+    text = tuned.text("cost_paper")
+    rel = tuned.relative("cost_paper")
+    if rel is not None and rel.mean is not None and rel.mean > 0:
+        text += f"; worse by {100 * rel.mean:.3g} % on average"
+    return text
+
+
+def _shaping_checks(result, analysis, agent: str, scenario: str) -> list[tuple[bool, str]]:
+    ref = _Cell(result, analysis, agent, scenario, result.reference)
+    position = ref.relative("mae_position")
+    gain_ok = position is not None and position.mean is not None
+    gain_ok = gain_ok and position.mean <= -SHAPING_POSITION_GAIN
+    checks = [
+        (gain_ok, ref.text("mae_position")),
+        (ref.verdict("mae_payload") == BETTER, ref.text("mae_payload")),
+        (ref.verdict("peak_force") != WORSE, ref.text("peak_force")),
+    ]
+    gains = _Cell(result, analysis, agent, scenario, TUNED_GAINS_REFERENCE)
+    if gains.present:
+        checks.append((gains.verdict("cost_tracking") == BETTER, gains.text("cost_tracking")))
+    else:
+        checks.append((False, _missing(result, TUNED_GAINS_REFERENCE, scenario)))
+    return checks
+
+
+def shaping_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scenario: str) -> str:
+    checks = _shaping_checks(result, analysis, agent, scenario)
+    ok = all(passed for passed, _ in checks)
+    scope = "" if scenario in SHAPING_SCENARIOS else " (not one of its target's scenarios)"
+    return (
+        f"- **{agent}** on **{scenario}**{scope}: {_meets(ok)} its target (position MAE at least "
+        f"{SHAPING_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
+        f"lower, peak force not significantly larger, tracking cost significantly below "
+        f"{TUNED_GAINS_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
+    )
+
+
+def _shaping_overall(result: BenchmarkResult, analysis: Analysis, agent: str) -> str:
+    scenarios = [sc.name for sc in result.scenarios if sc.name in SHAPING_SCENARIOS]
+    failed = [
+        s for s in scenarios if not all(ok for ok, _ in _shaping_checks(result, analysis, agent, s))
+    ]
+    ok = bool(scenarios) and not failed and len(scenarios) == len(SHAPING_SCENARIOS)
+    missing = [s for s in SHAPING_SCENARIOS if s not in scenarios]
+    why = (f"; not met on {', '.join(failed)}" if failed else "") + (
+        f"; not run on {', '.join(missing)}" if missing else ""
+    )
+    return (
+        f"- **{agent}** overall: {_meets(ok)} its target on all of "
+        f"{', '.join(SHAPING_SCENARIOS)}{why}."
+    )
+
+
+#: The agents with a verdict of their own (by label).
+AGENT_VERDICTS = {"tuning": tuning_verdict, "shaping": shaping_verdict}
+
+
+def named_agent_verdicts(result: BenchmarkResult, analysis: Analysis, agent: str) -> list[str]:
+    """The lines of ``agent``'s own verdict, one per scenario (shaping: and overall)."""
+    verdict = AGENT_VERDICTS[agent]
+    lines = [verdict(result, analysis, agent, sc.name) for sc in result.scenarios]
+    if agent == "shaping":
+        lines.append(_shaping_overall(result, analysis, agent))
+    return lines
+
+
+# Off the training distribution -------------------------------------------------------
+def off_distribution_rule() -> str:
+    """The rule, as the report states it."""
+    metrics = " or ".join(_WORDS[m] for m in OFF_DISTRIBUTION_METRICS)
+    return (
+        "An agent **fails** a condition where it is significantly worse than the reference "
+        f"(Holm-adjusted) on {metrics} by more than {OFF_DISTRIBUTION_TOLERANCE:.0%} (mean "
+        "paired relative difference over the seeds); otherwise it passes."
+    )
+
+
+def off_distribution_fails(verdict: str | None, relative: float | None) -> bool:
+    """The rule for one metric: a significant loss larger than the tolerance."""
+    return verdict == WORSE and relative is not None and relative > OFF_DISTRIBUTION_TOLERANCE
+
+
+def _off_distribution_line(result, analysis, agent: str, scenario: str) -> str:
+    ref = _Cell(result, analysis, agent, scenario, result.reference)
+    failed = []
+    for m in OFF_DISTRIBUTION_METRICS:
+        rel = ref.relative(m)
+        if off_distribution_fails(ref.verdict(m), None if rel is None else rel.mean):
+            failed.append(_WORDS[m])
+    outcome = f"FAILS ({', '.join(failed)})" if failed else "passes"
+    details = "; ".join(ref.text(m) for m in OFF_DISTRIBUTION_METRICS)
+    return f"- **{agent}** on **{scenario}**: {outcome}: {details}."
+
+
+def off_distribution_verdicts(result: BenchmarkResult, analysis: Analysis) -> list[str]:
+    """One line per (trained agent, condition); none without a reference or pairs."""
+    if result.reference is None or not analysis.enough_pairs:
+        return []
+    agents = [s.label for s in result.specs if s.kind == "model"]
+    return [
+        _off_distribution_line(result, analysis, agent, sc.name)
+        for agent in agents
+        for sc in result.scenarios
+    ]

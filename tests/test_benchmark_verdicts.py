@@ -1,0 +1,195 @@
+"""agents.benchmark/report/verdicts: per-scenario policy files, the cost and xi columns,
+the agents' second reference in the Holm family, and the agents' verdicts."""
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.benchmark import PRESETS, TUNED_DIR, run_benchmark
+from agents.policies import PolicySpec, load_policy_spec, load_scenario_policy
+from agents.report import markdown_tables
+from agents.results import METRIC_COLUMNS, NO_DIFFERENCE, PAIRED_METRICS, WORSE, BenchmarkResult
+from agents.scenarios import OFF_DISTRIBUTION, benchmark_scenario, get_scenario
+from agents.verdicts import (
+    OFF_DISTRIBUTION_TOLERANCE,
+    named_agent_verdicts,
+    off_distribution_fails,
+    off_distribution_verdicts,
+)
+from crane_gym.costs import episode_cost
+
+SHORT = 0.3  # [s]
+
+
+def _tuned_copy(tmp_path: Path) -> str:
+    """A tuned-gains folder holding only paper-zero's theta/gamma file; its template."""
+    target = tmp_path / "paper-zero" / "theta-gamma"
+    target.mkdir(parents=True)
+    shutil.copy(TUNED_DIR / "paper-zero" / "theta-gamma" / "best.yml", target / "best.yml")
+    return f"tuned=nsstc@{tmp_path}/{{scenario}}/theta-gamma/best.yml"
+
+
+def test_scenario_policy_resolves_per_scenario_and_skips_missing_files(tmp_path):
+    template = _tuned_copy(tmp_path)
+    policy = load_scenario_policy(template, ["paper-zero", "random-ic"])
+    assert sorted(policy.specs) == ["paper-zero"] and sorted(policy.missing) == ["random-ic"]
+    scenarios = [get_scenario("paper-zero"), get_scenario("random-ic")]
+    result = run_benchmark([load_policy_spec("nsstc"), policy], scenarios, episodes=2,
+                           duration=SHORT, progress=False)  # fmt: skip
+    assert {(r["policy"], r["scenario"]) for r in result.rows} == {
+        ("nsstc", "paper-zero"), ("nsstc", "random-ic"), ("tuned", "paper-zero"),
+    }  # fmt: skip
+    tuned_theta = policy.specs["paper-zero"].env_kwargs["controller_kwargs"]["theta"]
+    assert (
+        tuned_theta != 4 and result.specs[1].env_kwargs["controller_kwargs"]["theta"] == tuned_theta
+    )
+    (skip,) = result.skipped
+    assert (skip["policy"], skip["scenario"]) == ("tuned", "random-ic")
+    assert (
+        "python -m agents.tune gains --scenario random-ic --params theta gamma" in skip["command"]
+    )
+    tables = markdown_tables(result)
+    (line,) = [x for x in tables.splitlines() if "is left out of random-ic" in x]
+    assert "python -m agents.tune gains" in line
+    random_ic = tables.split("### random-ic")[1].split("Settling time")[0]
+    assert "| tuned |" not in random_ic and "| nsstc |" in random_ic
+
+
+def test_scenario_policy_needs_a_label():
+    with pytest.raises(ValueError, match="needs a label"):
+        load_scenario_policy("nsstc@agents/tuned/{scenario}/gains/best.yml", ["paper-zero"])
+
+
+def test_results_preset_has_the_tuned_policies_and_noisy():
+    preset = PRESETS["results"]
+    assert preset["scenarios"] == ["paper-zero", "paper-nonzero", "mismatch", "noisy"]
+    labels = [p.partition("=")[0] for p in preset["policies"]]
+    assert {"nsstc-tuned", "nsstc-tuned-gains", "shaping", "tuning"} <= set(labels)
+    assert "residual" not in labels
+    assert "random-ic" in PRESETS["scenarios"]["scenarios"]
+    off = PRESETS["off-distribution"]["scenarios"]
+    assert [benchmark_scenario(n) for n in off] == list(OFF_DISTRIBUTION)
+
+
+def test_rows_have_both_costs_and_xi_only_with_a_sliding_surface(tmp_path):
+    result = run_benchmark(_specs("nsstc", "lqr"), [get_scenario("paper-zero")], episodes=2,
+                           duration=SHORT, progress=False)  # fmt: skip
+    for row in result.rows:
+        assert row["cost_paper"] > 0 and row["cost_tracking"] > 0
+        assert math.isnan(row["mae_xi"]) == (row["policy"] == "lqr")
+    nsstc = next(r for r in result.rows if r["policy"] == "nsstc")
+    assert not nsstc["terminated"]
+    assert nsstc["cost_tracking"] == pytest.approx(
+        episode_cost("tracking", {**nsstc, "unfinished": 0.0})
+    )
+    table = markdown_tables(result).split("Settling time")[0]
+    for header in ("MSE θh [rad²]", "MAE ξ [-]", "MSE ξ [-]", "cost paper [-]",
+                   "cost tracking [-]", "TV(F) [N]", "peak F [N]"):  # fmt: skip
+        assert header in table
+    lqr = next(line for line in table.splitlines() if line.startswith("| lqr |"))
+    assert " | - | - | " in lqr  # its two xi cells
+
+
+def _specs(*names):
+    return [load_policy_spec(n) for n in names]
+
+
+AGENT = "agent"
+
+
+def _synthetic(
+    scenario="paper-zero", factors=None, episodes=12, agent_references=(), tuned="nsstc-tuned"
+):
+    """nsstc, ``tuned`` and the model ``agent``: each metric of a policy is nsstc's
+    times ``factors[policy][metric]`` (default 1), with a small per-seed jitter."""
+    factors = factors or {}
+    labels = ["nsstc", tuned, AGENT]
+    specs = [PolicySpec(label, "baseline", "DPCraneResidual-v0") for label in labels[:2]]
+    specs.append(PolicySpec(AGENT, "model", "DPCraneResidual-v0"))
+    seeds = list(range(episodes))
+    result = BenchmarkResult(specs, [get_scenario(scenario)], seeds, reference="nsstc")
+    result.agent_references = tuple(agent_references)
+    rng = np.random.default_rng(3)
+    for k in seeds:
+        base = {m: 1.0 + rng.random() for m in METRIC_COLUMNS}
+        base.update(success=1.0, settling_time=1.0, duration=10.0)
+        for i, label in enumerate(labels):
+            jitter = 1.0 + 1e-3 * (rng.random() - 0.5) if i else 1.0
+            own = factors.get(label, {})
+            row = {m: base[m] * own.get(m, 1.0) * jitter for m in PAIRED_METRICS}
+            row = {**base, **row, "policy": label, "scenario": scenario, "episode": k}
+            result.rows.append(row)
+    return result
+
+
+def test_agents_second_reference_joins_the_one_holm_family():
+    one = _synthetic().analyse()
+    both = _synthetic(agent_references=("nsstc-tuned",)).analyse()
+    per_policy = len(PAIRED_METRICS) + 1  # and McNemar on success
+    assert one.family_size == 2 * per_policy  # nsstc-tuned and the agent vs nsstc
+    assert both.family_size == 3 * per_policy  # and the agent vs nsstc-tuned
+    assert both.family()["tests_by_reference"] == {"nsstc": 2 * per_policy,
+                                                   "nsstc-tuned": per_policy}  # fmt: skip
+    p = sorted(c.p_value for c in both.comparisons)
+    assert min(c.p_holm for c in both.comparisons) == pytest.approx(
+        min(1.0, both.family_size * p[0])
+    )
+    assert both.comparison(AGENT, "paper-zero", "mae_position", "nsstc-tuned").reference == (
+        "nsstc-tuned"
+    )
+    tables = markdown_tables(_synthetic(agent_references=("nsstc-tuned",)))
+    assert f"family of all {both.family_size} paired tests" in tables
+    assert f"{per_policy} tests of 1 policy against nsstc-tuned" in tables
+
+
+def test_off_distribution_rule_on_numbers():
+    assert off_distribution_fails(WORSE, OFF_DISTRIBUTION_TOLERANCE + 0.01)
+    assert not off_distribution_fails(WORSE, OFF_DISTRIBUTION_TOLERANCE - 0.01)
+    assert not off_distribution_fails(NO_DIFFERENCE, 1.0)
+    assert not off_distribution_fails(WORSE, None)
+
+
+def test_off_distribution_verdicts_fail_and_pass():
+    worse = _synthetic(factors={AGENT: {"mae_payload": 1.10}})
+    (fail,) = [x for x in off_distribution_verdicts(worse, worse.analyse()) if AGENT in x]
+    assert "FAILS (payload MAE)" in fail
+    slightly = _synthetic(factors={AGENT: {"mae_payload": 1.02, "mae_position": 1.03}})
+    (ok,) = [x for x in off_distribution_verdicts(slightly, slightly.analyse()) if AGENT in x]
+    assert "passes" in ok and "significantly higher" in ok  # significant, within 5 %
+
+
+def _as(result: BenchmarkResult, label: str) -> BenchmarkResult:
+    result.specs[2].label = label
+    for row in result.rows:
+        if row["policy"] == AGENT:
+            row["policy"] = label
+    return result
+
+
+def test_tuning_verdict_meets_and_states_the_trade_off():
+    result = _as(_synthetic(factors={AGENT: {"cost_paper": 0.9, "mae_force": 0.95,
+                                             "mae_xi": 1.2}},
+                            agent_references=("nsstc-tuned",)), "tuning")  # fmt: skip
+    (line,) = named_agent_verdicts(result, result.analyse(), "tuning")
+    assert "meets its target" in line and "does not meet" not in line
+    assert "it lowers force MAE" in line and "it raises xi MAE" in line
+    assert "paper cost -10 %" in line and "vs nsstc-tuned" in line
+
+
+def test_shaping_verdict_needs_every_criterion():
+    factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_tracking": 0.8}}
+    result = _as(_synthetic(factors=factors), "shaping")
+    lines = named_agent_verdicts(result, result.analyse(), "shaping")
+    assert "does not meet" in lines[0] and "no nsstc-tuned-gains on paper-zero" in lines[0]
+    gains = {"tuned": "nsstc-tuned-gains", "agent_references": ("nsstc-tuned-gains",)}
+    result = _as(_synthetic(factors=factors, **gains), "shaping")
+    (line, overall) = named_agent_verdicts(result, result.analyse(), "shaping")
+    assert "meets its target" in line and "does not meet" not in line
+    assert "position MAE -25 %" in line
+    assert "overall: does not meet" in overall and "not run on paper-nonzero, mismatch" in overall
+    factors[AGENT]["mae_position"] = 0.85  # 15 % below nsstc: not enough
+    result = _as(_synthetic(factors=factors, **gains), "shaping")
+    assert "does not meet" in named_agent_verdicts(result, result.analyse(), "shaping")[0]
