@@ -6,7 +6,7 @@ Example (regenerates ``docs/RESULTS.md`` and ``docs/figures/results_*``)::
 
 or any mix, under any condition::
 
-    python -m agents.benchmark --policies nsstc ismc zero agents/zoo/DPCraneResidual-v0 \\
+    python -m agents.benchmark --policies nsstc ismc zero agents/zoo/DPCraneGainSchedule-v0 \\
         --scenarios paper-zero random-ic --episodes 100 --plant m_p=9.0 --target 1.5
 
 Every policy runs episode ``k`` of a scenario with seed ``seed_start + k``: the same
@@ -107,7 +107,7 @@ TUNED_DIR = Path(__file__).resolve().parent / "tuned"
 #: The shipped agents (trained on the mismatch plants from paper-zero, paper-nonzero and
 #: random-ic starts, targets 0.5..1.5 m, 10 s episodes).
 AGENTS = [
-    f"shaping={ZOO_DIR / 'DPCraneResidual-v0'}",
+    f"schedule={ZOO_DIR / 'DPCraneGainSchedule-v0'}",
     f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
 ]
 #: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains.

@@ -599,7 +599,8 @@ def probes_table(result: BenchmarkResult) -> str:
     head = ["agent", "env", "constant action", *[f"Δ {m}" for m in PROBE_METRICS]]
     lines = [
         f"Open-loop extreme actions on {first['scenario']} (seed {result.seeds[0]}), as the "
-        "change from the zero action, which is NSSTC alone (`agents.probes`):\n",
+        "change from NSSTC alone (the zero residual, or the default gains held; "
+        "`agents.probes`):\n",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
     ]

@@ -4,8 +4,8 @@
   paper cost significantly below nsstc's with a position MAE not significantly worse;
   the verdict also states the force/xi trade-off and the paper cost against
   ``nsstc-tuned`` (the scenario's best fixed theta/gamma).
-* ``shaping`` (a reference-shaping agent): on :data:`SHAPING_SCENARIOS`, a position
-  MAE at least :data:`SHAPING_POSITION_GAIN` below nsstc's (mean paired relative
+* ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a position
+  MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (mean paired relative
   difference), a significantly lower payload MAE, a peak force not significantly
   larger, and a tracking cost significantly below ``nsstc-tuned-gains``'s.
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
@@ -22,8 +22,8 @@ from .results import BETTER, WORSE, Analysis, BenchmarkResult
 __all__ = [
     "OFF_DISTRIBUTION_METRICS",
     "OFF_DISTRIBUTION_TOLERANCE",
-    "SHAPING_POSITION_GAIN",
-    "SHAPING_SCENARIOS",
+    "LEVER_POSITION_GAIN",
+    "LEVER_SCENARIOS",
     "TUNED_REFERENCE",
     "TUNED_GAINS_REFERENCE",
     "named_agent_verdicts",
@@ -35,9 +35,9 @@ __all__ = [
 #: The scenario's best fixed theta/gamma and best fixed gains (per-scenario policies).
 TUNED_REFERENCE = "nsstc-tuned"
 TUNED_GAINS_REFERENCE = "nsstc-tuned-gains"
-SHAPING_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
-#: Position MAE the shaping agent must remove, as a share of nsstc's (mean paired).
-SHAPING_POSITION_GAIN = 0.20
+LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
+#: Position MAE the lever agent must remove, as a share of nsstc's (mean paired).
+LEVER_POSITION_GAIN = 0.20
 OFF_DISTRIBUTION_METRICS = ("mae_position", "mae_payload")
 #: Mean paired relative increase over nsstc beyond which a significant loss fails.
 OFF_DISTRIBUTION_TOLERANCE = 0.05
@@ -136,11 +136,11 @@ def _tuned_cost(result: BenchmarkResult, analysis: Analysis, agent: str, scenari
     return text
 
 
-def _shaping_checks(result, analysis, agent: str, scenario: str) -> list[tuple[bool, str]]:
+def _lever_checks(result, analysis, agent: str, scenario: str) -> list[tuple[bool, str]]:
     ref = _Cell(result, analysis, agent, scenario, result.reference)
     position = ref.relative("mae_position")
     gain_ok = position is not None and position.mean is not None
-    gain_ok = gain_ok and position.mean <= -SHAPING_POSITION_GAIN
+    gain_ok = gain_ok and position.mean <= -LEVER_POSITION_GAIN
     checks = [
         (gain_ok, ref.text("mae_position")),
         (ref.verdict("mae_payload") == BETTER, ref.text("mae_payload")),
@@ -154,44 +154,44 @@ def _shaping_checks(result, analysis, agent: str, scenario: str) -> list[tuple[b
     return checks
 
 
-def shaping_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scenario: str) -> str:
-    checks = _shaping_checks(result, analysis, agent, scenario)
+def lever_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scenario: str) -> str:
+    checks = _lever_checks(result, analysis, agent, scenario)
     ok = all(passed for passed, _ in checks)
-    scope = "" if scenario in SHAPING_SCENARIOS else " (not one of its target's scenarios)"
+    scope = "" if scenario in LEVER_SCENARIOS else " (not one of its target's scenarios)"
     return (
         f"- **{agent}** on **{scenario}**{scope}: {_meets(ok)} its target (position MAE at least "
-        f"{SHAPING_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
+        f"{LEVER_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
         f"lower, peak force not significantly larger, tracking cost significantly below "
         f"{TUNED_GAINS_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
     )
 
 
-def _shaping_overall(result: BenchmarkResult, analysis: Analysis, agent: str) -> str:
-    scenarios = [sc.name for sc in result.scenarios if sc.name in SHAPING_SCENARIOS]
+def _lever_overall(result: BenchmarkResult, analysis: Analysis, agent: str) -> str:
+    scenarios = [sc.name for sc in result.scenarios if sc.name in LEVER_SCENARIOS]
     failed = [
-        s for s in scenarios if not all(ok for ok, _ in _shaping_checks(result, analysis, agent, s))
+        s for s in scenarios if not all(ok for ok, _ in _lever_checks(result, analysis, agent, s))
     ]
-    ok = bool(scenarios) and not failed and len(scenarios) == len(SHAPING_SCENARIOS)
-    missing = [s for s in SHAPING_SCENARIOS if s not in scenarios]
+    ok = bool(scenarios) and not failed and len(scenarios) == len(LEVER_SCENARIOS)
+    missing = [s for s in LEVER_SCENARIOS if s not in scenarios]
     why = (f"; not met on {', '.join(failed)}" if failed else "") + (
         f"; not run on {', '.join(missing)}" if missing else ""
     )
     return (
         f"- **{agent}** overall: {_meets(ok)} its target on all of "
-        f"{', '.join(SHAPING_SCENARIOS)}{why}."
+        f"{', '.join(LEVER_SCENARIOS)}{why}."
     )
 
 
 #: The agents with a verdict of their own (by label).
-AGENT_VERDICTS = {"tuning": tuning_verdict, "shaping": shaping_verdict}
+AGENT_VERDICTS = {"tuning": tuning_verdict, "schedule": lever_verdict}
 
 
 def named_agent_verdicts(result: BenchmarkResult, analysis: Analysis, agent: str) -> list[str]:
-    """The lines of ``agent``'s own verdict, one per scenario (shaping: and overall)."""
+    """The lines of ``agent``'s own verdict, one per scenario (schedule: and overall)."""
     verdict = AGENT_VERDICTS[agent]
     lines = [verdict(result, analysis, agent, sc.name) for sc in result.scenarios]
-    if agent == "shaping":
-        lines.append(_shaping_overall(result, analysis, agent))
+    if agent == "schedule":
+        lines.append(_lever_overall(result, analysis, agent))
     return lines
 
 

@@ -26,7 +26,7 @@ from agents.benchmark import main as benchmark_main
 from agents.stats import MIN_PAIRS
 
 ZOO = Path(__file__).resolve().parents[1] / "agents" / "zoo"
-AGENTS = {"residual": "DPCraneResidual-v0", "tuning": "DPCraneTuning-v0"}
+AGENTS = {"schedule": "DPCraneGainSchedule-v0", "tuning": "DPCraneTuning-v0"}
 #: Seeds per policy and scenario.
 DEFAULT_EPISODES = 4 * MIN_PAIRS
 

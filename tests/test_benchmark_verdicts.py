@@ -67,7 +67,7 @@ def test_results_preset_has_the_tuned_policies_and_noisy():
     preset = PRESETS["results"]
     assert preset["scenarios"] == ["paper-zero", "paper-nonzero", "mismatch", "noisy"]
     labels = [p.partition("=")[0] for p in preset["policies"]]
-    assert {"nsstc-tuned", "nsstc-tuned-gains", "shaping", "tuning"} <= set(labels)
+    assert {"nsstc-tuned", "nsstc-tuned-gains", "schedule", "tuning"} <= set(labels)
     assert "residual" not in labels
     assert "random-ic" in PRESETS["scenarios"]["scenarios"]
     off = PRESETS["off-distribution"]["scenarios"]
@@ -179,17 +179,17 @@ def test_tuning_verdict_meets_and_states_the_trade_off():
     assert "paper cost -10 %" in line and "vs nsstc-tuned" in line
 
 
-def test_shaping_verdict_needs_every_criterion():
+def test_lever_verdict_needs_every_criterion():
     factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_tracking": 0.8}}
-    result = _as(_synthetic(factors=factors), "shaping")
-    lines = named_agent_verdicts(result, result.analyse(), "shaping")
+    result = _as(_synthetic(factors=factors), "schedule")
+    lines = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "does not meet" in lines[0] and "no nsstc-tuned-gains on paper-zero" in lines[0]
     gains = {"tuned": "nsstc-tuned-gains", "agent_references": ("nsstc-tuned-gains",)}
-    result = _as(_synthetic(factors=factors, **gains), "shaping")
-    (line, overall) = named_agent_verdicts(result, result.analyse(), "shaping")
+    result = _as(_synthetic(factors=factors, **gains), "schedule")
+    (line, overall) = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "meets its target" in line and "does not meet" not in line
     assert "position MAE -25 %" in line
     assert "overall: does not meet" in overall and "not run on paper-nonzero, mismatch" in overall
     factors[AGENT]["mae_position"] = 0.85  # 15 % below nsstc: not enough
-    result = _as(_synthetic(factors=factors, **gains), "shaping")
-    assert "does not meet" in named_agent_verdicts(result, result.analyse(), "shaping")[0]
+    result = _as(_synthetic(factors=factors, **gains), "schedule")
+    assert "does not meet" in named_agent_verdicts(result, result.analyse(), "schedule")[0]

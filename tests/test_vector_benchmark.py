@@ -8,6 +8,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 
 from agents.benchmark import main as benchmark_main
 from agents.benchmark import plan_benchmark, run_benchmark
@@ -19,11 +20,25 @@ from agents.scenarios import SCENARIOS, Scenario, get_scenario
 from crane_gym import TABLE2
 from crane_gym.metrics import episode_metrics
 
-ZOO_RESIDUAL = "agents/zoo/DPCraneResidual-v0"
 ZOO_TUNING = "agents/zoo/DPCraneTuning-v0"
+#: An SB3 model on a residual env (untrained: the tests pin paths, not skill).
+RESIDUAL_ENV_KWARGS = {"control_period": 0.05, "residual_scale": 0.4}
 SHORT = 0.5  # [s]
 #: A rail end that some random starts lie beyond and that some runs reach.
 TIGHT_RAIL = {"rail_limits": (-0.04, 1.3)}
+
+
+@pytest.fixture(scope="module")
+def residual_agent(tmp_path_factory) -> str:
+    """A saved SAC model with its config.yml, as ``agents.train`` writes them."""
+    from stable_baselines3 import SAC
+
+    folder = tmp_path_factory.mktemp("residual_agent")
+    env = gym.make("DPCraneResidual-v0", **RESIDUAL_ENV_KWARGS)
+    SAC("MlpPolicy", env, seed=0, policy_kwargs={"net_arch": [64, 64]}).save(folder / "model")
+    config = {"algo": "sac", "env_id": "DPCraneResidual-v0", "env_kwargs": RESIDUAL_ENV_KWARGS}
+    (folder / "config.yml").write_text(yaml.safe_dump(config))
+    return str(folder)
 
 
 def _specs(names):
@@ -49,10 +64,10 @@ def _assert_same_rows(vector, scalar, model_rtol=1e-9):
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_vector_path_equals_scalar_path_on_every_scenario(scenario):
+def test_vector_path_equals_scalar_path_on_every_scenario(scenario, residual_agent):
     """Per-episode metrics of the batched path equal one-at-a-time scalar episodes to
     1e-9 (measured: about 1e-14) for a baseline, zero force and a shipped agent."""
-    specs = _specs(["nsstc", "zero", ZOO_RESIDUAL])
+    specs = _specs(["nsstc", "zero", residual_agent])
     kwargs = dict(episodes=2, duration=SHORT, progress=False)
     vector = run_benchmark(specs, [scenario], **kwargs)
     scalar = run_benchmark(specs, [scenario], scalar=True, **kwargs)
@@ -72,13 +87,13 @@ def test_vector_path_equals_scalar_path_through_terminations():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_vector_path_equals_scalar_path_over_full_episodes(scenario):
+def test_vector_path_equals_scalar_path_over_full_episodes(scenario, residual_agent):
     """Over full 10 s episodes the controllers and zero force still agree to 1e-9. A
     model sees float32 observations: the two paths' states differ by about 1e-15, and
     where that difference straddles a float32 rounding step an observation differs by
     one float32 ulp (6e-8 relative), which moves the metrics by up to about 1e-8
     (measured: 4e-9 on s-curve, seed 1000001, for the residual agent)."""
-    specs = _specs(["nsstc", "mstc", "ismc", "zero", ZOO_RESIDUAL, ZOO_TUNING])
+    specs = _specs(["nsstc", "mstc", "ismc", "zero", residual_agent, ZOO_TUNING])
     vector = run_benchmark(specs, [scenario], episodes=2, progress=False)
     scalar = run_benchmark(specs, [scenario], episodes=2, progress=False, scalar=True)
     _assert_same_rows(vector, scalar, model_rtol=1e-7)
@@ -103,10 +118,10 @@ def test_plot_examples_do_not_keep_the_batch_record_alive():
         assert example[key].base is None, f"{key} is a view into the (N, T) record"
 
 
-def test_model_actions_do_not_depend_on_the_batch():
+def test_model_actions_do_not_depend_on_the_batch(residual_agent):
     """float32 matrix products round differently for one row and for many; the
     benchmark evaluates the policy network in float64, where they agree."""
-    model = load_policy_spec(ZOO_RESIDUAL).build().model
+    model = load_policy_spec(residual_agent).build().model
     obs = np.random.default_rng(0).normal(0, 0.3, (64, 11)).astype(np.float32)
 
     def rows_alone(policy):
@@ -151,8 +166,8 @@ def test_custom_scenario_target_and_plant_change_keep_the_nominal_controller():
     assert zero[0]["final_position_error"] == pytest.approx(1.5 - 0.3, abs=0.3), "target 1.5"
 
 
-def test_conditions_reach_every_env_id_that_takes_them():
-    specs = _specs(["nsstc", "zero", ZOO_RESIDUAL])
+def test_conditions_reach_every_env_id_that_takes_them(residual_agent):
+    specs = _specs(["nsstc", "zero", residual_agent])
     plan = plan_benchmark(specs, ["paper-zero"], 1, env_kwargs={"residual_scale": 0.1,
                           "rate_limit": 3000.0})  # fmt: skip
     by_label = {s.label: s.env_kwargs for s in plan.specs}
@@ -205,11 +220,11 @@ def test_cli_conditions_reach_the_envs_and_the_metadata(tmp_path):
     assert row["mae_position"] == pytest.approx(episode_metrics(traj)["mae_position"], rel=1e-12)
 
 
-def test_scalar_flag_runs_the_scalar_path_with_the_same_metrics(tmp_path):
+def test_scalar_flag_runs_the_scalar_path_with_the_same_metrics(tmp_path, residual_agent):
     rows = {}
     for flag in ([], ["--scalar"]):
         out = tmp_path / (flag[0][2:] if flag else "vector")
-        argv = ["--policies", "nsstc", ZOO_RESIDUAL, "--scenarios", "random-ic", "--episodes",
+        argv = ["--policies", "nsstc", residual_agent, "--scenarios", "random-ic", "--episodes",
                 "2", "--duration", "0.3", "--out", str(out), "--no-plots",
                 "--no-progress-bar"]  # fmt: skip
         assert benchmark_main([*argv, *flag]) == 0
@@ -280,8 +295,8 @@ def test_missing_baseline_file_is_named(tmp_path):
 
 
 # Probes ------------------------------------------------------------------------------
-def test_probes_equal_scalar_runs_of_the_constant_actions():
-    spec = load_policy_spec(ZOO_RESIDUAL)
+def test_probes_equal_scalar_runs_of_the_constant_actions(residual_agent):
+    spec = load_policy_spec(residual_agent)
     kwargs = {**spec.env_kwargs, "episode_duration": SHORT}
     scenario = get_scenario("paper-zero")
     rows = authority_probes(spec.env_id, kwargs, scenario, 5)

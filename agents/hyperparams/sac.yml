@@ -56,9 +56,14 @@ DPCraneResidual-v0: &sac_in_the_loop
   gamma: 0.98
 
 # The extended tuner (every NSSTC gain and the schedule of the state feedback F
-# between Table 3's and the designed one) on tracking; ForceBudget keeps the peak.
+# between Table 3's and the designed one) on tracking. No ForceBudget here: its
+# per-episode budget comes from the force at the start, and on random starts the
+# controller's own later force exceeds it, so the penalty swamps the tracking reward.
 DPCraneGainSchedule-v0:
   <<: *sac_in_the_loop
+  env_wrapper:
+    - agents.wrappers.RandomizedStart:
+        targets: [0.5, 1.5]
   env_kwargs:
     control_period: 0.05
     scenario: mismatch
@@ -80,4 +85,4 @@ DPCraneTuning-v0:
     ranges: safe
     baseline_subtracted: true
     observe_plant: true
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 1.2e5

@@ -627,8 +627,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
     ``baselines.envs.make_tuning_env``. ``DPCraneGainSchedule-v0`` is the same env
     with every NSSTC tunable (theta, gamma, lambda1..lambda4, surface_blend),
-    ``ranges="safe"`` and ``reward="tracking"``: the extended tuner. The controller computes on the measured
-    state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
+    ``ranges="safe"`` and ``reward="tracking"``: the extended tuner. The controller
+    computes on the measured state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
 

@@ -2,15 +2,21 @@ algo: sac
 env_id: DPCraneTuning-v0
 env_kwargs:
   control_period: 0.05
+  scenario: mismatch
+  reward: paper
+  ranges: safe
+  baseline_subtracted: true
+  observe_plant: true
 seed: 0
-total_timesteps: 150016
-train_seconds: 338.6
+status: complete
+total_timesteps: 120000
+train_seconds: 289.3
 vec_env: native
-command: python -m agents.train --algo sac --env DPCraneTuning-v0 --zoo
+command: python -m agents.train --algo sac --env DPCraneTuning-v0 --zoo --no-progress-bar
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneTuning-v0]
 hyperparams:
   policy: MlpPolicy
-  n_timesteps: 150000
+  n_timesteps: 120000
   n_envs: 32
   normalize:
     norm_obs: true
@@ -18,11 +24,16 @@ hyperparams:
     gamma: 0.98
   env_kwargs:
     control_period: 0.05
+    scenario: mismatch
+    reward: paper
+    ranges: safe
+    baseline_subtracted: true
+    observe_plant: true
   env_wrapper:
-  - agents.wrappers.RandomizedStart
-  - agents.wrappers.ForceBudget:
-      budget: 20.0
-      relative: 0.95
+  - agents.wrappers.RandomizedStart:
+      targets:
+      - 0.5
+      - 1.5
   learning_rate: 0.0003
   buffer_size: 300000
   batch_size: 256
@@ -41,17 +52,17 @@ eval_seeds:
 - 10004
 - 10005
 eval_metrics:
-  mae_position: 0.2192773627783651
-  mse_position: 0.10383721916314907
-  mae_hook: 0.011884891366760733
-  mse_hook: 0.0003942626105094464
-  mae_payload: 0.018055924325881188
-  mse_payload: 0.0006912195651608607
-  mae_force: 11.992819689139532
-  mse_force: 267.27826715744357
-  peak_force: 67.31183641835277
-  peak_payload: 0.08558844268118133
-  success: 0.3333333333333333
+  mae_position: 0.25102028923523473
+  mse_position: 0.14406168182357013
+  mae_hook: 0.012165797967601304
+  mse_hook: 0.00042271284164152904
+  mae_payload: 0.016191964663315503
+  mse_payload: 0.0006512940069078203
+  mae_force: 16.44276211169119
+  mse_force: 589.0726744676732
+  peak_force: 92.86631183884042
+  peak_payload: 0.08800208998655307
+  success: 0.16666666666666666
 versions:
   python: 3.11.7
   crane_gym: 0.1.0
