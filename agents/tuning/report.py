@@ -74,7 +74,9 @@ SPACES = (
     ("gains", ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")),
 )
 CAMPAIGNS = {
-    "docs": Campaign(("paper-zero", "paper-nonzero", "mismatch", "noisy", "wind"), SPACES),
+    "docs": Campaign(
+        ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"), SPACES
+    ),
 }
 
 
