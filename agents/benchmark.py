@@ -110,10 +110,12 @@ AGENTS = [
     f"schedule={ZOO_DIR / 'DPCraneGainSchedule-v0'}",
     f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
 ]
-#: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains.
+#: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains (both on the
+#: paper cost), and with all gains and a fixed F blend tuned on the tracking cost.
 TUNED_POLICIES = [
     f"nsstc-tuned=nsstc@{TUNED_DIR / '{scenario}' / 'theta-gamma' / 'best.yml'}",
     f"nsstc-tuned-gains=nsstc@{TUNED_DIR / '{scenario}' / 'gains' / 'best.yml'}",
+    f"nsstc-tuned-schedule=nsstc@{TUNED_DIR / '{scenario}' / 'schedule' / 'best.yml'}",
 ]
 #: The yardsticks and the shipped agents, in every results page.
 RESULTS_POLICIES = [
@@ -131,7 +133,7 @@ RESULTS_POLICIES = [
 ]
 #: The agents are also tested against these (where the run has them), in the same
 #: Holm family as the tests against the reference.
-DEFAULT_AGENT_REFERENCES = ("nsstc-tuned", "nsstc-tuned-gains")
+DEFAULT_AGENT_REFERENCES = ("nsstc-tuned", "nsstc-tuned-gains", "nsstc-tuned-schedule")
 
 # ``results``: the training distribution's cases (paper starts, the mismatch plants) and
 # the noisy sensors; ``scenarios``: the other named scenarios, random-ic among them (the
@@ -319,14 +321,16 @@ class BenchmarkPlan:
 
 def tune_command(path: str, scenario: str) -> str:
     """How to make the missing tuned-gains file ``path`` of ``scenario``, in words."""
-    from .tuning.report import SPACES
+    from .tuning.report import CAMPAIGNS
 
-    params = dict(SPACES).get(Path(path).parent.name)
-    if params is None:
+    space = Path(path).parent.name
+    found = [(dict(c.spaces)[space], c.cost) for c in CAMPAIGNS.values() if space in dict(c.spaces)]
+    if not found:
         return f"a baseline file at `{_display_path(path)}`"
+    params, cost = found[0]
     return (
-        f"`python -m agents.tune gains --scenario {scenario} --params {' '.join(params)}` "
-        f"makes it (copy its best.yml to `{_display_path(path)}`)"
+        f"`python -m agents.tune gains --scenario {scenario} --params {' '.join(params)} "
+        f"--cost {cost}` makes it (copy its best.yml to `{_display_path(path)}`)"
     )
 
 

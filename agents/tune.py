@@ -7,6 +7,7 @@ Examples::
         lambda3 lambda4 --cost tracking --n-trials 60
     python -m agents.tune rl --algo sac --env DPCraneResidual-v0 --n-trials 20
     python -m agents.tune report --preset docs                          # docs/TUNING.md
+    python -m agents.tune report --preset lever                         # docs/TUNING_LEVER.md
 
 A study lives in ``--out/<study-name>/`` (default ``runs/tune/<study-name>/``): its
 SQLite storage ``study.db`` (unless ``--storage`` names another), ``trials.json``,
@@ -158,7 +159,9 @@ def _rl_options(p: argparse.ArgumentParser) -> None:
 def _report_options(p: argparse.ArgumentParser) -> None:
     from crane_gym.scenarios import SCENARIOS
 
-    p.add_argument("--preset", default="docs", choices=("docs",), help="the campaign")
+    from .tuning.report import CAMPAIGNS
+
+    p.add_argument("--preset", default="docs", choices=sorted(CAMPAIGNS), help="the campaign")
     p.add_argument(
         "--scenarios",
         nargs="+",
@@ -175,8 +178,10 @@ def _report_options(p: argparse.ArgumentParser) -> None:
         ("--jobs", int, "studies run in parallel processes"),
     ):
         p.add_argument(flag, type=kind, default=None, help=f"override the campaign's {what}")
-    p.add_argument("--runs", default=str(DEFAULT_OUT / "docs"), help="folder of the studies")
-    p.add_argument("--doc", default="docs/TUNING.md", help="the page to write")
+    p.add_argument(
+        "--runs", default=None, help=f"folder of the studies (default: {DEFAULT_OUT}/<preset>)"
+    )
+    p.add_argument("--doc", default=None, help="the page to write (default: the campaign's)")
     p.add_argument("--tuned-dir", default="agents/tuned", help="folder of the tuned presets")
     g = p.add_mutually_exclusive_group()
     g.add_argument(

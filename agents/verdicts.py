@@ -7,7 +7,8 @@
 * ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a position
   MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (mean paired relative
   difference), a significantly lower payload MAE, a peak force not significantly
-  larger, and a tracking cost significantly below ``nsstc-tuned-gains``'s.
+  larger, and a tracking cost significantly below ``nsstc-tuned-schedule``'s (the
+  scenario's best fixed gains and F blend on the tracking cost, its own reward).
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
   condition where it is significantly worse than nsstc on position or payload MAE by
   more than :data:`OFF_DISTRIBUTION_TOLERANCE` (mean paired relative difference).
@@ -25,7 +26,7 @@ __all__ = [
     "LEVER_POSITION_GAIN",
     "LEVER_SCENARIOS",
     "TUNED_REFERENCE",
-    "TUNED_GAINS_REFERENCE",
+    "TUNED_SCHEDULE_REFERENCE",
     "named_agent_verdicts",
     "off_distribution_fails",
     "off_distribution_rule",
@@ -34,7 +35,7 @@ __all__ = [
 
 #: The scenario's best fixed theta/gamma and best fixed gains (per-scenario policies).
 TUNED_REFERENCE = "nsstc-tuned"
-TUNED_GAINS_REFERENCE = "nsstc-tuned-gains"
+TUNED_SCHEDULE_REFERENCE = "nsstc-tuned-schedule"
 LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
 #: Position MAE the lever agent must remove, as a share of nsstc's (mean paired).
 LEVER_POSITION_GAIN = 0.20
@@ -146,11 +147,11 @@ def _lever_checks(result, analysis, agent: str, scenario: str) -> list[tuple[boo
         (ref.verdict("mae_payload") == BETTER, ref.text("mae_payload")),
         (ref.verdict("peak_force") != WORSE, ref.text("peak_force")),
     ]
-    gains = _Cell(result, analysis, agent, scenario, TUNED_GAINS_REFERENCE)
+    gains = _Cell(result, analysis, agent, scenario, TUNED_SCHEDULE_REFERENCE)
     if gains.present:
         checks.append((gains.verdict("cost_tracking") == BETTER, gains.text("cost_tracking")))
     else:
-        checks.append((False, _missing(result, TUNED_GAINS_REFERENCE, scenario)))
+        checks.append((False, _missing(result, TUNED_SCHEDULE_REFERENCE, scenario)))
     return checks
 
 
@@ -162,7 +163,7 @@ def lever_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scena
         f"- **{agent}** on **{scenario}**{scope}: {_meets(ok)} its target (position MAE at least "
         f"{LEVER_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
         f"lower, peak force not significantly larger, tracking cost significantly below "
-        f"{TUNED_GAINS_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
+        f"{TUNED_SCHEDULE_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
     )
 
 

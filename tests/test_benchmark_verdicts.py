@@ -183,8 +183,8 @@ def test_lever_verdict_needs_every_criterion():
     factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_tracking": 0.8}}
     result = _as(_synthetic(factors=factors), "schedule")
     lines = named_agent_verdicts(result, result.analyse(), "schedule")
-    assert "does not meet" in lines[0] and "no nsstc-tuned-gains on paper-zero" in lines[0]
-    gains = {"tuned": "nsstc-tuned-gains", "agent_references": ("nsstc-tuned-gains",)}
+    assert "does not meet" in lines[0] and "no nsstc-tuned-schedule on paper-zero" in lines[0]
+    gains = {"tuned": "nsstc-tuned-schedule", "agent_references": ("nsstc-tuned-schedule",)}
     result = _as(_synthetic(factors=factors, **gains), "schedule")
     (line, overall) = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "meets its target" in line and "does not meet" not in line

@@ -38,7 +38,6 @@ from .study import StudyOptions
 __all__ = ["CAMPAIGNS", "Campaign", "run_report"]
 
 REPO = Path(__file__).resolve().parents[2]
-COMMAND = "python -m agents.tune report --preset docs"
 #: The metrics the held-out table shows beside the cost.
 SHOWN_METRICS = (
     "mae_position",
@@ -65,6 +64,9 @@ class Campaign:
     eval_episodes: int = 100
     seed: int = 0
     jobs: int = 2
+    doc: str = "docs/TUNING.md"
+    #: The online agent these fixed gains are the yardstick of (the page says so).
+    yardstick_for: str = "an online tuner (`DPCraneTuning-v0`)"
 
 
 #: The searched spaces: ``(label, params)``; a space's best set is
@@ -73,11 +75,34 @@ SPACES = (
     ("theta-gamma", ("theta", "gamma")),
     ("gains", ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")),
 )
+#: Every NSSTC tunable with a fixed blend of the state feedback: the yardstick of the
+#: gain-schedule agent, on its own reward.
+LEVER_SPACES = (
+    ("schedule", ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4", "surface_blend")),
+)
 CAMPAIGNS = {
     "docs": Campaign(
         ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"), SPACES
     ),
+    "lever": Campaign(
+        ("paper-zero", "paper-nonzero", "mismatch", "noisy"),
+        LEVER_SPACES,
+        cost="tracking",
+        doc="docs/TUNING_LEVER.md",
+        yardstick_for=(
+            "the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `tracking` reward)"
+        ),
+    ),
 }
+
+
+#: Parent folder of a campaign's studies (``<this>/<preset>`` unless ``--runs``).
+DEFAULT_RUNS = Path("runs") / "tune"
+
+
+def command_of(preset: str) -> str:
+    """The command that regenerates campaign ``preset``'s page and presets."""
+    return f"python -m agents.tune report --preset {preset}"
 
 
 def campaign_of(args) -> Campaign:
@@ -295,16 +320,25 @@ def _campaign(c: Campaign) -> list[str]:
     ]
 
 
+def _scales_text(cost: str) -> str:
+    if cost == "paper":
+        return (
+            "Each measured term's scale is its mean under Table 3 on the paper cases "
+            f"({PAPER_SCALES_SOURCE}; written by `python -m tools.cost_scales --write`), so "
+            "Table 3 costs about 1 there."
+        )
+    return f"The weights and scales are the `{cost}` preset's own: {PRESETS[cost].description}."
+
+
 def _cost(c: Campaign) -> list[str]:
     preset = PRESETS[c.cost]
     lines = [
         f"### The `{c.cost}` cost (`crane_gym.costs`)",
         "",
-        "Lower is better: the sum of weight × term / scale over the terms below. Each measured "
-        f"term's scale is its mean under Table 3 on the paper cases ({PAPER_SCALES_SOURCE}; "
-        "written by `python -m tools.cost_scales --write`), so Table 3 costs about 1 there. "
-        "A constraint stop adds the `terminated` weight plus the `unfinished` weight times the "
-        "share of the episode it cut off.",
+        "Lower is better: the sum of weight × term / scale over the terms below. "
+        + _scales_text(c.cost)
+        + " A constraint stop adds the `terminated` weight plus the `unfinished` weight times "
+        "the share of the episode it cut off.",
         "",
         "| term | weight | scale |",
         "|---|---:|---:|",
@@ -417,7 +451,7 @@ def render(c: Campaign, summaries, table3, comparisons, timing: dict, tuned_file
             "",
             "These are the best *fixed* gains of NSSTC-ISM per scenario, found offline on "
             "training seeds and checked on held-out seeds against Table 3's gains: the "
-            "yardstick an online tuner (`DPCraneTuning-v0`) must beat.",
+            f"yardstick {c.yardstick_for} must beat.",
             "",
             "## Campaign",
             "",
@@ -483,7 +517,8 @@ def _prepare_runs(runs: Path, fresh: bool, resume: bool) -> None:
 def run_report(args) -> Path:
     """Run the campaign of ``args`` and write the page and the presets; returns the page."""
     c = campaign_of(args)
-    runs, doc, tuned_dir = Path(args.runs), Path(args.doc), Path(args.tuned_dir)
+    runs = Path(args.runs or DEFAULT_RUNS / args.preset)
+    doc, tuned_dir = Path(args.doc or c.doc), Path(args.tuned_dir)
     _prepare_runs(runs, args.fresh, args.resume)
     load_start, start = _load(), time.perf_counter()
     summaries = _tune_all(c, runs, args.progress_bar)
@@ -510,11 +545,11 @@ def run_report(args) -> Path:
                 "table3_cost": table3[s.scenario][0].mean,
             },
             episode_duration=c.episode_duration,
-            generated_by=COMMAND if args.preset == "docs" else "python -m agents.tune report",
+            generated_by=command_of(args.preset),
         )
         tuned_files[(s.scenario, s.space)] = _display(path)
     timing = {
-        "command": COMMAND,
+        "command": command_of(args.preset),
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": _machine(),
         "cores": os.cpu_count(),
