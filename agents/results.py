@@ -272,7 +272,7 @@ class BenchmarkResult:
     cell_sources: dict = field(default_factory=dict)
 
     def relative_difference(self, policy: str, reference: str, scenario: str, metric: str):
-        """Mean over the seeds of ``(policy - reference) / reference`` with its bootstrap
+        """The paired mean difference over the reference's mean, with its bootstrap
         interval (:func:`agents.stats.paired_relative_difference`); ``None`` if undefined."""
         a = self.values(policy, scenario, metric)
         b = self.values(reference, scenario, metric)

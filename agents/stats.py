@@ -169,13 +169,39 @@ def paired_difference(values, baseline, seed: int = 0, confidence: float = CONFI
 def paired_relative_difference(
     values, baseline, seed: int = 0, confidence: float = CONFIDENCE
 ) -> Interval | None:
-    """Mean of ``(values - baseline) / baseline`` over the pairs (``-0.2``: 20 % lower on
-    average) with its bootstrap interval; ``None`` where a baseline value is 0 or
-    either side is not finite (the ratio is undefined)."""
+    """The mean paired difference as a share of the baseline's mean,
+    ``(mean(values) - mean(baseline)) / mean(baseline)`` (``-0.2``: 20 % lower), with a
+    seeded paired bootstrap interval; ``None`` where the baseline's mean is 0 or a value
+    is not finite. A ratio of means, not a mean of per-seed ratios: a few seeds where the
+    baseline is nearly 0 would dominate the latter."""
     a, b = _pair(values, baseline)
-    if not (np.isfinite(a).all() and np.isfinite(b).all()) or (b == 0).any():
+    if not (np.isfinite(a).all() and np.isfinite(b).all()) or np.mean(b) == 0:
         return None
-    return _bootstrap_mean((a - b) / b, seed, confidence)
+
+    def relative(x, y, axis=-1):
+        return (np.mean(x, axis=axis) - np.mean(y, axis=axis)) / np.mean(y, axis=axis)
+
+    estimate = float(relative(a, b))
+    if a.size < 2:
+        return Interval(estimate, None, None)
+    if np.ptp(a - b) == 0.0 and np.ptp(b) == 0.0:
+        return Interval(estimate, estimate, estimate)
+    for method in ("BCa", "percentile"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # BCa warns where it is undefined: fall back
+            res = stats.bootstrap(
+                (a, b),
+                relative,
+                paired=True,
+                n_resamples=N_RESAMPLES,
+                confidence_level=confidence,
+                method=method,
+                rng=np.random.default_rng(seed),
+            )
+        low, high = res.confidence_interval
+        if np.isfinite(low) and np.isfinite(high):
+            return Interval(estimate, float(low), float(high))
+    return Interval(estimate, None, None)
 
 
 def _differences(a: np.ndarray, b: np.ndarray) -> np.ndarray:

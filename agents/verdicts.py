@@ -4,14 +4,15 @@
   paper cost significantly below nsstc's with a position MAE not significantly worse;
   the verdict also states the force/xi trade-off and the paper cost against
   ``nsstc-tuned`` (the scenario's best fixed theta/gamma).
-* ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a position
-  MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (mean paired relative
-  difference), a significantly lower payload MAE, a peak force not significantly
-  larger, and a tracking cost significantly below ``nsstc-tuned-schedule``'s (the
+* ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a
+  position MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (the paired mean
+  difference over nsstc's mean), a significantly lower payload MAE, a peak force not
+  significantly larger, and a tracking cost significantly below ``nsstc-tuned-schedule``'s (the
   scenario's best fixed gains and F blend on the tracking cost, its own reward).
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
   condition where it is significantly worse than nsstc on position or payload MAE by
-  more than :data:`OFF_DISTRIBUTION_TOLERANCE` (mean paired relative difference).
+  more than :data:`OFF_DISTRIBUTION_TOLERANCE` (the paired mean difference over
+  nsstc's mean).
 
 Every number in a verdict comes from the analysis; the words are fixed here.
 """
@@ -37,10 +38,10 @@ __all__ = [
 TUNED_REFERENCE = "nsstc-tuned"
 TUNED_SCHEDULE_REFERENCE = "nsstc-tuned-schedule"
 LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
-#: Position MAE the lever agent must remove, as a share of nsstc's (mean paired).
+#: Position MAE the lever agent must remove, as a share of nsstc's mean.
 LEVER_POSITION_GAIN = 0.20
 OFF_DISTRIBUTION_METRICS = ("mae_position", "mae_payload")
-#: Mean paired relative increase over nsstc beyond which a significant loss fails.
+#: Increase over nsstc's mean beyond which a significant loss fails.
 OFF_DISTRIBUTION_TOLERANCE = 0.05
 
 _WORDS = {
@@ -202,8 +203,9 @@ def off_distribution_rule() -> str:
     metrics = " or ".join(_WORDS[m] for m in OFF_DISTRIBUTION_METRICS)
     return (
         "An agent **fails** a condition where it is significantly worse than the reference "
-        f"(Holm-adjusted) on {metrics} by more than {OFF_DISTRIBUTION_TOLERANCE:.0%} (mean "
-        "paired relative difference over the seeds); otherwise it passes."
+        f"(Holm-adjusted) on {metrics} by more than {OFF_DISTRIBUTION_TOLERANCE:.0%} (the "
+        "mean paired difference over the seeds as a share of the reference's mean); "
+        "otherwise it passes."
     )
 
 

@@ -14,6 +14,7 @@ from agents.stats import (
     mcnemar_exact,
     mean_ci,
     paired_difference,
+    paired_relative_difference,
     restricted_mean,
     settling_survival,
     signed_rank_test,
@@ -242,3 +243,14 @@ def test_percentile_bootstrap_where_bca_is_undefined(monkeypatch):
     x = np.array([0.0, 0.0, 1.0, 5.0])
     ref = real((x,), np.mean, n_resamples=9999, method="percentile", rng=np.random.default_rng(0))
     assert mean_ci(x)[1:] == pytest.approx(tuple(ref.confidence_interval))
+
+
+def test_relative_difference_is_a_ratio_of_means_not_a_mean_of_ratios():
+    baseline = np.array([1.0, 1.0, 1.0, 0.001])
+    values = np.array([0.8, 0.8, 0.8, 0.01])  # lower on most seeds, 10x on the tiny one
+    rel = paired_relative_difference(values, baseline)
+    assert rel.mean == pytest.approx((values.mean() - baseline.mean()) / baseline.mean())
+    assert rel.mean < 0 < np.mean((values - baseline) / baseline)
+    assert rel.low <= rel.mean <= rel.high
+    assert paired_relative_difference(values, np.zeros(4)) is None
+    assert paired_relative_difference([1.0, np.inf], [1.0, 1.0]) is None

@@ -495,14 +495,22 @@ def test_the_report_tunes_compares_and_writes_the_page_and_presets(tmp_path):
 
 
 def test_the_committed_tuned_presets_load_and_the_page_lists_them():
-    """agents/tuned/ and docs/TUNING.md come from `python -m agents.tune report --preset docs`."""
+    """agents/tuned/ and its pages come from `python -m agents.tune report --preset <name>`."""
+    from agents.tuning.report import CAMPAIGNS, command_of
+
     files = sorted((ROOT / "agents" / "tuned").glob("*/*/best.yml"))
     assert files, "run: python -m agents.tune report --preset docs --fresh"
-    page = (ROOT / "docs" / "TUNING.md").read_text()
+    pages = {
+        label: (name, (ROOT / c.doc).read_text())
+        for name, c in CAMPAIGNS.items()
+        for label, _ in c.spaces
+    }
     for path in files:
         name, kwargs = load_preset(path)
         record = yaml.safe_load(path.read_text())
         scenario, space = path.parent.parent.name, path.parent.name
+        preset, page = pages[space]
+        assert record["generated_by"] == command_of(preset)
         assert name == "nsstc" and record["scenario"] == scenario
         assert record["training_seeds"]["start"] == scenarios.TUNE_SEED_START
         assert record["held_out"]["seeds"]["start"] == scenarios.BENCHMARK_SEED_START

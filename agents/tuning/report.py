@@ -85,7 +85,7 @@ CAMPAIGNS = {
         ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"), SPACES
     ),
     "lever": Campaign(
-        ("paper-zero", "paper-nonzero", "mismatch", "noisy"),
+        ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"),
         LEVER_SPACES,
         cost="tracking",
         doc="docs/TUNING_LEVER.md",
