@@ -129,12 +129,22 @@ def _bootstrap_mean(a: np.ndarray, seed: int, confidence: float) -> Interval:
         return Interval(mean, None, None)
     if np.ptp(a) == 0.0:
         return Interval(mean, mean, mean)
+    interval = _bootstrap((a,), np.mean, seed, confidence)
+    if interval is None:
+        raise AssertionError("the percentile bootstrap of finite data is finite")
+    return Interval(mean, *interval)
+
+
+def _bootstrap(samples, statistic, seed: int, confidence: float, paired: bool = False):
+    """Seeded BCa ``(low, high)`` of ``statistic``, the percentile method where BCa is
+    undefined; ``None`` if neither is finite."""
     for method in ("BCa", "percentile"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # BCa warns where it is undefined: fall back
             res = stats.bootstrap(
-                (a,),
-                np.mean,
+                samples,
+                statistic,
+                paired=paired,
                 n_resamples=N_RESAMPLES,
                 confidence_level=confidence,
                 method=method,
@@ -142,8 +152,8 @@ def _bootstrap_mean(a: np.ndarray, seed: int, confidence: float) -> Interval:
             )
         low, high = res.confidence_interval
         if np.isfinite(low) and np.isfinite(high):
-            return Interval(mean, float(low), float(high))
-    raise AssertionError("the percentile bootstrap of finite data is finite")
+            return float(low), float(high)
+    return None
 
 
 def mean_ci(values, seed: int = 0, confidence: float = CONFIDENCE) -> Interval:
@@ -186,22 +196,8 @@ def paired_relative_difference(
         return Interval(estimate, None, None)
     if np.ptp(a - b) == 0.0 and np.ptp(b) == 0.0:
         return Interval(estimate, estimate, estimate)
-    for method in ("BCa", "percentile"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # BCa warns where it is undefined: fall back
-            res = stats.bootstrap(
-                (a, b),
-                relative,
-                paired=True,
-                n_resamples=N_RESAMPLES,
-                confidence_level=confidence,
-                method=method,
-                rng=np.random.default_rng(seed),
-            )
-        low, high = res.confidence_interval
-        if np.isfinite(low) and np.isfinite(high):
-            return Interval(estimate, float(low), float(high))
-    return Interval(estimate, None, None)
+    interval = _bootstrap((a, b), relative, seed, confidence, paired=True)
+    return Interval(estimate, *(interval or (None, None)))
 
 
 def _differences(a: np.ndarray, b: np.ndarray) -> np.ndarray:
