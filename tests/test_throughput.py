@@ -43,7 +43,7 @@ def test_quick_run_writes_its_table_and_keeps_a_before_after_section(tmp_path):
         assert row in text
     assert "## Memory" in text and "| RSS [MiB] |" in text
     assert "## The benchmark itself" in text
-    for policy in ("NSSTC (paper controller)", "shipped residual agent"):
+    for policy in ("NSSTC (paper controller)", "shipped tuning agent"):
         assert f"| {policy} | vector | 4 |" in text and f"| {policy} | scalar | 1 |" in text
         assert f"| benchmark, {policy}: vector / scalar episodes/s |" in text
     assert text.endswith("## Before/after\n\nkept table\n")
@@ -55,7 +55,7 @@ def test_benchmark_only_prints_the_benchmark_rows_and_writes_no_page(tmp_path, c
     assert main(["--benchmark-only", "--quick", "--output", str(tmp_path / "P.md")]) == 0
     out = capsys.readouterr().out
     assert "NSSTC (paper controller)     vector         4" in out
-    assert "shipped residual agent       scalar         1" in out
+    assert "shipped tuning agent         scalar         1" in out
     assert "vector / scalar episodes/s" in out and "(target 30:" in out
     assert not (tmp_path / "P.md").exists()
 

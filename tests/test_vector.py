@@ -92,9 +92,10 @@ def uniform(rng, size=1):
 ENDING = {
     "DPCraneResidual-v0": {"residual_scale": 4.0},
     "DPCraneTuning-v0": {"rail_limits": (-0.04, 2.0)},
+    "DPCraneGainSchedule-v0": {"rail_limits": (-0.04, 2.0)},
 }
 #: Reasons each id must have shown in the 1000 steps.
-REASONS_SEEN = {"DPCraneTuning-v0": {"rail_limit"}}
+REASONS_SEEN = {"DPCraneTuning-v0": {"rail_limit"}, "DPCraneGainSchedule-v0": {"rail_limit"}}
 
 
 @pytest.mark.parametrize("env_id", list(crane_gym.ENV_IDS))

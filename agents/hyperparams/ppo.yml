@@ -34,3 +34,7 @@ DPCraneResidual-v0:
 DPCraneTuning-v0:
   <<: *ppo_default
   env_wrapper: agents.wrappers.RandomizedStart
+
+DPCraneGainSchedule-v0:
+  <<: *ppo_default
+  env_wrapper: agents.wrappers.RandomizedStart

@@ -56,20 +56,22 @@ DPCraneResidual-v0: &sac_in_the_loop
   gamma: 0.98
 
 # The extended tuner (every NSSTC gain and the schedule of the state feedback F
-# between Table 3's and the designed one) on tracking. No ForceBudget here: its
-# per-episode budget comes from the force at the start, and on random starts the
-# controller's own later force exceeds it, so the penalty swamps the tracking reward.
+# between Table 3's and the designed one) on tracking. ForceBudget with a fixed budget
+# near NSSTC's own peak on the paper cases: a budget relative to the force at the
+# start would be exceeded by the controller's own later force on random starts.
 DPCraneGainSchedule-v0:
   <<: *sac_in_the_loop
   env_wrapper:
     - agents.wrappers.RandomizedStart:
         targets: [0.5, 1.5]
+    - agents.wrappers.ForceBudget:
+        budget: 110.0
   env_kwargs:
     control_period: 0.05
     scenario: mismatch
     baseline_subtracted: true
     observe_plant: true
-  n_timesteps: !!float 2.5e5
+  n_timesteps: !!float 1.5e5
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
 # ranges that stay safe on a plant the controller does not know.

@@ -34,3 +34,7 @@ DPCraneResidual-v0:
 DPCraneTuning-v0:
   <<: *td3_default
   env_wrapper: agents.wrappers.RandomizedStart
+
+DPCraneGainSchedule-v0:
+  <<: *td3_default
+  env_wrapper: agents.wrappers.RandomizedStart

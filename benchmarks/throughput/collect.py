@@ -264,7 +264,7 @@ def measure_memory(sizes: Sizes) -> dict[str, float]:
 #: ``(row label, policy spec)`` of the benchmark rows: a paper controller and a shipped agent.
 BENCHMARK_POLICIES = (
     ("NSSTC (paper controller)", "nsstc"),
-    ("shipped residual agent", str(ZOO_DIR / "DPCraneResidual-v0")),
+    ("shipped tuning agent", str(ZOO_DIR / "DPCraneTuning-v0")),
 )
 #: The scenario of the benchmark rows (one of the results preset's).
 BENCHMARK_SCENARIO = "paper-zero"

@@ -7,14 +7,14 @@ env_kwargs:
   observe_plant: true
 seed: 0
 status: complete
-total_timesteps: 250016
-train_seconds: 620.4
+total_timesteps: 150016
+train_seconds: 454.9
 vec_env: native
 command: python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --no-progress-bar
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneGainSchedule-v0]
 hyperparams:
   policy: MlpPolicy
-  n_timesteps: 250000
+  n_timesteps: 150000
   n_envs: 32
   normalize:
     norm_obs: true
@@ -30,6 +30,8 @@ hyperparams:
       targets:
       - 0.5
       - 1.5
+  - agents.wrappers.ForceBudget:
+      budget: 110.0
   learning_rate: 0.0003
   buffer_size: 300000
   batch_size: 256
@@ -48,17 +50,17 @@ eval_seeds:
 - 10004
 - 10005
 eval_metrics:
-  mae_position: 0.17278695183748383
-  mse_position: 0.09984479991969668
-  mae_hook: 0.01651323921688874
-  mse_hook: 0.0008175221679965573
-  mae_payload: 0.018512950385996402
-  mse_payload: 0.0009874555326878512
-  mae_force: 13.937095154497428
-  mse_force: 587.4834794800314
-  peak_force: 126.69983167275528
-  peak_payload: 0.0955657216882768
-  success: 0.5
+  mae_position: 0.18651483210970454
+  mse_position: 0.10941124124516839
+  mae_hook: 0.01644788623067868
+  mse_hook: 0.0007028051995096466
+  mae_payload: 0.01819471070304073
+  mse_payload: 0.0008663811287531954
+  mae_force: 14.3020640226261
+  mse_force: 490.74572223347536
+  peak_force: 79.36201229145804
+  peak_payload: 0.09819763758279804
+  success: 0.3333333333333333
 versions:
   python: 3.11.7
   crane_gym: 0.1.0
