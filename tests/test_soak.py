@@ -5,7 +5,6 @@ Run with ``pytest -m slow tests/test_soak.py``. ``CRANE_SOAK_STEPS`` (env steps 
 scenario, default 1,000,000) shortens it for a quick look.
 """
 
-import inspect
 import os
 
 import gymnasium as gym
@@ -14,7 +13,6 @@ import pytest
 from tqdm import tqdm
 
 import crane_gym  # noqa: F401  (registers the ids)
-from crane_gym.envs.dp_crane import DPCraneEnv
 from crane_gym.scenarios import SCENARIOS
 
 SOAK_STEPS = int(os.environ.get("CRANE_SOAK_STEPS", 1_000_000))
@@ -24,9 +22,6 @@ EPISODE_DURATION = 0.5
 FULL_RESET_EVERY = 500  # vector steps between explicit reset(seed=...) calls
 BAD_ACTION_EVERY = 997  # vector steps between NaN actions that must be refused
 MAX_RSS_GROWTH = 64 * 2**20  # [bytes] after warm-up
-
-ENV_ACCEPTS_SCENARIO = "scenario" in inspect.signature(DPCraneEnv.__init__).parameters
-
 
 def resident_bytes() -> int:
     with open("/proc/self/statm") as f:
@@ -89,9 +84,6 @@ def soak(env_kwargs: dict, total_steps: int, label: str, seed: int = 0) -> dict:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    not ENV_ACCEPTS_SCENARIO, reason="DPCraneEnv has no scenario= kwarg yet (lead's integration)"
-)
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_vector_env_soak_under_every_scenario(name):
     counts = soak({"scenario": name}, SOAK_STEPS, name)
