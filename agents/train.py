@@ -1,8 +1,8 @@
 """Train an SB3 agent on a crane-gym env.
 
-Example (the shipped residual agent)::
+Example (the shipped gain-schedule agent)::
 
-    python -m agents.train --algo sac --env DPCraneResidual-v0 --zoo
+    python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-zoo3 format, keyed by
 env id); command-line flags override them. A run writes to ``--output`` (default

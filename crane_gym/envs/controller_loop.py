@@ -419,8 +419,7 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     <REWARDS>
 
     Default ``"tracking"``: the residual acts on the quantities the crane's
-    quadratic cost weighs (position, sways, force), and it keeps the reward of the
-    shipped residual agents (in units per second).
+    quadratic cost weighs (position, sways, force), in units per second.
 
     ## Starting State
 
