@@ -551,17 +551,14 @@ def _row(spec, sc, k, seed, traj, ret, reason, horizon: float) -> dict:
     return row
 
 
-#: The controller of an agent env without a ``baseline`` keyword (the envs' default).
-AGENT_ENV_BASELINE = "nsstc"
-
-
 def has_sliding_variable(spec: PolicySpec) -> bool:
     """Whether the policy's force comes from a sliding-mode controller (with ``xi``)."""
+    from baselines.envs import DEFAULT_BASELINE
     from baselines.registry import PAPER_CONTROLLERS
 
     if spec.kind == "zero":
         return False
-    return spec.env_kwargs.get("baseline", AGENT_ENV_BASELINE) in PAPER_CONTROLLERS
+    return spec.env_kwargs.get("baseline", DEFAULT_BASELINE) in PAPER_CONTROLLERS
 
 
 # Command line ---------------------------------------------------------------

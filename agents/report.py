@@ -223,17 +223,13 @@ def _means_index(analysis: Analysis) -> dict:
     return {(r.scenario, r.policy, r.metric): r for r in analysis.means}
 
 
-def _ran(result: BenchmarkResult, label: str, scenario: str) -> bool:
-    return result.values(label, scenario, "mae_position").size > 0
-
-
 def policy_table(result: BenchmarkResult, analysis: Analysis, scenario: str) -> str:
     """Mean and interval of every :data:`TABLE_METRICS` column, per policy that ran here."""
     idx = _means_index(analysis)
     head = ["policy", *[f"{h} [{u}]" for _, h, u in TABLE_METRICS]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for spec in result.specs:
-        if not _ran(result, spec.label, scenario):
+        if not result.ran(spec.label, scenario):
             continue
         cells = [spec.label]
         for metric, _, _ in TABLE_METRICS:

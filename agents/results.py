@@ -280,6 +280,10 @@ class BenchmarkResult:
             return None
         return paired_relative_difference(a, b)
 
+    def ran(self, policy: str, scenario: str) -> bool:
+        """Whether ``policy`` has episodes on ``scenario`` (a per-scenario policy may not)."""
+        return self.values(policy, scenario, "mae_position").size > 0
+
     def values(self, policy: str, scenario: str, metric: str) -> np.ndarray:
         rows = [r for r in self.rows if r["policy"] == policy and r["scenario"] == scenario]
         rows.sort(key=lambda r: r["episode"])

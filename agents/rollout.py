@@ -20,7 +20,12 @@ from collections.abc import Callable, Iterator, Sequence
 import numpy as np
 
 from crane_gym.metrics import Trajectory
-from crane_gym.recording import TRAJECTORY_INTERNALS, EpisodeRecorder, run_batch
+from crane_gym.recording import (
+    TRAJECTORY_INTERNALS,
+    EpisodeRecorder,
+    controller_signals,
+    run_batch,
+)
 
 __all__ = ["Episode", "controller_internals", "run_scalar_episodes", "run_vector_episodes"]
 
@@ -34,7 +39,7 @@ def controller_internals(env) -> Callable[[], dict] | None:
     controller = getattr(env.unwrapped, "controller", None)
     if controller is None:
         return None
-    return lambda: {name: getattr(controller, name) for name in TRAJECTORY_INTERNALS}
+    return controller_signals(controller)
 
 
 def run_vector_episodes(

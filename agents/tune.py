@@ -338,6 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             from .tuning.report import run_report
 
+            args.runs = args.runs or str(DEFAULT_OUT / args.preset)
             run_report(args)
     except ValueError as exc:  # bad input, or a resumed study with other settings
         parser.error(str(exc))

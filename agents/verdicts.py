@@ -77,7 +77,7 @@ class _Cell:
 
     @property
     def present(self) -> bool:
-        return self.result.values(self.reference, self.scenario, "mae_position").size > 0
+        return self.result.ran(self.reference, self.scenario)
 
 
 def _pct(interval) -> str:

@@ -19,6 +19,7 @@ from crane_gym.vector.controller_loop import DPCraneResidualVectorEnv, DPCraneTu
 from .registry import make_controller
 
 __all__ = [
+    "DEFAULT_BASELINE",
     "LOOP_KEYWORDS",
     "RESIDUAL_KEYWORDS",
     "make_residual_env",
@@ -26,6 +27,9 @@ __all__ = [
     "make_tuning_env",
     "make_tuning_vector",
 ]
+
+#: The controller of a controller-loop env made without ``baseline=``.
+DEFAULT_BASELINE = "nsstc"
 
 
 def _controller(owner: str, baseline, controller_kwargs, config: CraneConfig, num_envs: int):
@@ -67,7 +71,7 @@ def _crane(owner: str, env_kwargs: dict) -> DPCraneEnv:
 
 
 def make_residual_env(
-    baseline: str | Controller = "nsstc",
+    baseline: str | Controller = DEFAULT_BASELINE,
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
     **env_kwargs,
@@ -83,7 +87,7 @@ def make_residual_env(
 
 
 def make_tuning_env(
-    baseline: str | Controller = "nsstc",
+    baseline: str | Controller = DEFAULT_BASELINE,
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
@@ -108,7 +112,7 @@ def _vector_config(owner: str, env_kwargs: dict, own=()) -> CraneConfig:
 
 def make_residual_vector(
     num_envs: int = 1,
-    baseline: str | Controller = "nsstc",
+    baseline: str | Controller = DEFAULT_BASELINE,
     residual_scale: float = 0.2,
     controller_kwargs: dict | None = None,
     **env_kwargs,
@@ -123,7 +127,7 @@ def make_residual_vector(
 
 def make_tuning_vector(
     num_envs: int = 1,
-    baseline: str | Controller = "nsstc",
+    baseline: str | Controller = DEFAULT_BASELINE,
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,

@@ -32,6 +32,7 @@ __all__ = [
     "BatchRecord",
     "BatchRecorder",
     "EpisodeRecorder",
+    "controller_signals",
     "run_batch",
 ]
 
@@ -50,6 +51,13 @@ def checked_internals(names: Iterable[str]) -> tuple[str, ...]:
     if unknown:
         raise ValueError(f"record_internals: unknown {unknown}; allowed: {list(INTERNALS)}")
     return tuple(name for name in INTERNALS if name in names)
+
+
+def controller_signals(controller, names: Iterable[str] = TRAJECTORY_INTERNALS):
+    """The ``internals()`` callable of a recorder: ``controller``'s attributes ``names``
+    (those it has), read when called."""
+    present = [name for name in names if hasattr(controller, name)]
+    return lambda: {name: getattr(controller, name) for name in present}
 
 
 @dataclass

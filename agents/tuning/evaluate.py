@@ -27,7 +27,7 @@ import numpy as np
 import crane_gym  # noqa: F401  (registers the env ids)
 from baselines import CONTROLLERS
 from crane_gym.costs import cost_metrics
-from crane_gym.recording import TRAJECTORY_INTERNALS, run_batch
+from crane_gym.recording import TRAJECTORY_INTERNALS, controller_signals, run_batch
 
 __all__ = ["EpisodeSetup", "GainEvaluator"]
 
@@ -68,11 +68,6 @@ class EpisodeSetup:
             episode_duration=self.episode_duration,
             control_period=self.control_period,
         )
-
-
-def _internals(controller, names):
-    names = [k for k in names if hasattr(controller, k)]
-    return lambda: {k: getattr(controller, k) for k in names}
 
 
 class GainEvaluator:
@@ -132,7 +127,7 @@ class GainEvaluator:
         record, _ = run_batch(
             env,
             np.tile(self.seeds, len(sets)),
-            internals=_internals(controller, self.record_internals),
+            internals=controller_signals(controller, self.record_internals),
             record_internals=self.record_internals,
         )
         horizon = self.setup.episode_duration

@@ -96,10 +96,6 @@ CAMPAIGNS = {
 }
 
 
-#: Parent folder of a campaign's studies (``<this>/<preset>`` unless ``--runs``).
-DEFAULT_RUNS = Path("runs") / "tune"
-
-
 def command_of(preset: str) -> str:
     """The command that regenerates campaign ``preset``'s page and presets."""
     return f"python -m agents.tune report --preset {preset}"
@@ -517,7 +513,7 @@ def _prepare_runs(runs: Path, fresh: bool, resume: bool) -> None:
 def run_report(args) -> Path:
     """Run the campaign of ``args`` and write the page and the presets; returns the page."""
     c = campaign_of(args)
-    runs = Path(args.runs or DEFAULT_RUNS / args.preset)
+    runs = Path(args.runs)
     doc, tuned_dir = Path(args.doc or c.doc), Path(args.tuned_dir)
     _prepare_runs(runs, args.fresh, args.resume)
     load_start, start = _load(), time.perf_counter()
