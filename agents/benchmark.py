@@ -111,7 +111,7 @@ AGENTS = [
     f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
 ]
 #: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains (both on the
-#: paper cost), and with all gains and a fixed F blend tuned on the tracking cost.
+#: paper cost), and with all gains and a fixed F blend tuned on the motion cost.
 TUNED_POLICIES = [
     f"nsstc-tuned=nsstc@{TUNED_DIR / '{scenario}' / 'theta-gamma' / 'best.yml'}",
     f"nsstc-tuned-gains=nsstc@{TUNED_DIR / '{scenario}' / 'gains' / 'best.yml'}",

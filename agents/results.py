@@ -51,7 +51,7 @@ __all__ = [
 
 #: Episode cost columns: ``column -> crane_gym.costs`` preset (the envs' rewards are
 #: these costs per second, so they compare every policy on what the agents optimise).
-COST_COLUMNS = {"cost_paper": "paper", "cost_tracking": "tracking"}
+COST_COLUMNS = {"cost_paper": "paper", "cost_tracking": "tracking", "cost_motion": "motion"}
 #: Per-episode metric columns, in output order (from ``crane_gym.metrics`` and
 #: ``crane_gym.costs``).
 METRIC_COLUMNS = (

@@ -7,8 +7,8 @@
 * ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a
   position MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (the paired mean
   difference over nsstc's mean), a significantly lower payload MAE, a peak force not
-  significantly larger, and a tracking cost significantly below ``nsstc-tuned-schedule``'s (the
-  scenario's best fixed gains and F blend on the tracking cost, its own reward).
+  significantly larger, and a motion cost significantly below ``nsstc-tuned-schedule``'s (the
+  scenario's best fixed gains and F blend on the motion cost, its own reward).
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
   condition where it is significantly worse than nsstc on position or payload MAE by
   more than :data:`OFF_DISTRIBUTION_TOLERANCE` (the paired mean difference over
@@ -24,6 +24,7 @@ from .results import BETTER, WORSE, Analysis, BenchmarkResult
 __all__ = [
     "OFF_DISTRIBUTION_METRICS",
     "OFF_DISTRIBUTION_TOLERANCE",
+    "LEVER_COST",
     "LEVER_POSITION_GAIN",
     "LEVER_SCENARIOS",
     "TUNED_REFERENCE",
@@ -38,6 +39,8 @@ __all__ = [
 TUNED_REFERENCE = "nsstc-tuned"
 TUNED_SCHEDULE_REFERENCE = "nsstc-tuned-schedule"
 LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
+#: The lever agent's reward, on which it must beat the best fixed gains.
+LEVER_COST = "cost_motion"
 #: Position MAE the lever agent must remove, as a share of nsstc's mean.
 LEVER_POSITION_GAIN = 0.20
 OFF_DISTRIBUTION_METRICS = ("mae_position", "mae_payload")
@@ -52,6 +55,7 @@ _WORDS = {
     "peak_force": "peak force",
     "cost_paper": "paper cost",
     "cost_tracking": "tracking cost",
+    "cost_motion": "motion cost",
 }
 
 
@@ -150,7 +154,7 @@ def _lever_checks(result, analysis, agent: str, scenario: str) -> list[tuple[boo
     ]
     gains = _Cell(result, analysis, agent, scenario, TUNED_SCHEDULE_REFERENCE)
     if gains.present:
-        checks.append((gains.verdict("cost_tracking") == BETTER, gains.text("cost_tracking")))
+        checks.append((gains.verdict(LEVER_COST) == BETTER, gains.text(LEVER_COST)))
     else:
         checks.append((False, _missing(result, TUNED_SCHEDULE_REFERENCE, scenario)))
     return checks
@@ -163,7 +167,7 @@ def lever_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scena
     return (
         f"- **{agent}** on **{scenario}**{scope}: {_meets(ok)} its target (position MAE at least "
         f"{LEVER_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
-        f"lower, peak force not significantly larger, tracking cost significantly below "
+        f"lower, peak force not significantly larger, {_WORDS[LEVER_COST]} significantly below "
         f"{TUNED_SCHEDULE_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
     )
 

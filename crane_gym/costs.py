@@ -28,8 +28,13 @@ Presets (:data:`PRESETS`):
   the sliding-mode controllers and scales with the surface ``Gamma``: for another
   controller, or when the surface is searched, drop it with
   ``PAPER.replace(weights={"mae_xi": 0.0})``.
+* ``"motion"``: what a controller that moves the load faster is judged on: the cart
+  position error and the payload sway as MAE, and the episode's peak force, equally
+  weighted, each over its Table 3 NSSTC value on the paper cases (the same
+  calibration as ``"paper"``). Faster motion alone raises the sway and the force
+  peak, so the preset prices all three; it is the gain-schedule agent's reward.
 
-Both presets add ``terminated`` and ``unfinished`` (scale 1), half of the stop penalty
+Every preset adds ``terminated`` and ``unfinished`` (scale 1), half of the stop penalty
 each: an episode that hits a constraint costs between half the penalty (a stop at
 the very end) and all of it (at the start), so surviving longer is better even where
 every episode stops; its metrics cover only the samples before the stop.
@@ -54,8 +59,11 @@ __all__ = [
     "DERIVED_TERMS",
     "PAPER",
     "PAPER_SCALES",
+    "MOTION",
+    "MOTION_TERMS",
     "PAPER_TERMS",
     "PRESETS",
+    "SCALED_TERMS",
     "TRACKING",
     "CostLike",
     "CostPreset",
@@ -75,6 +83,10 @@ PAPER_TERMS = (
     "mae_xi",
     "force_variation_rate",
 )
+#: The terms of the ``"motion"`` preset.
+MOTION_TERMS = ("mae_position", "mae_payload", "peak_force")
+#: Every term with a Table 3 scale in :data:`PAPER_SCALES`.
+SCALED_TERMS = (*PAPER_TERMS, *(t for t in MOTION_TERMS if t not in PAPER_TERMS))
 
 # BEGIN PAPER_SCALES (written by `python -m tools.cost_scales --write`; do not edit)
 PAPER_SCALES = {
@@ -84,6 +96,7 @@ PAPER_SCALES = {
     "mae_force": 11.17011964952,
     "mae_xi": 2.0109864462178706,
     "force_variation_rate": 473.743807120973,
+    "peak_force": 84.36767953869597,
 }
 PAPER_SCALES_SOURCE = "Table 3 NSSTC-ISM, paper-zero and paper-nonzero, 10 s at 1 kHz, seeds 0..3"
 # END PAPER_SCALES
@@ -234,10 +247,24 @@ def _paper() -> CostPreset:
     )
 
 
+def _motion() -> CostPreset:
+    weights = {k: 1.0 / len(MOTION_TERMS) for k in MOTION_TERMS}
+    return CostPreset(
+        "motion",
+        weights={**weights, **_stop_weights(PAPER_STOP_PENALTY)},
+        scales={**{k: PAPER_SCALES[k] for k in MOTION_TERMS}, **_STOP_SCALES},
+        description=(
+            "position error and payload sway as MAE, and the peak force, each over its "
+            "Table 3 NSSTC value on the paper cases, equally weighted"
+        ),
+    )
+
+
 TRACKING = _tracking()
 PAPER = _paper()
+MOTION = _motion()
 #: The named presets.
-PRESETS: dict[str, CostPreset] = {p.name: p for p in (TRACKING, PAPER)}
+PRESETS: dict[str, CostPreset] = {p.name: p for p in (TRACKING, PAPER, MOTION)}
 
 #: What :func:`resolve_cost` accepts: a preset name, a preset, or ``metrics -> float``.
 CostLike = str | CostPreset | Callable[[Mapping[str, float]], float]

@@ -74,20 +74,23 @@ def test_results_preset_has_the_tuned_policies_and_noisy():
     assert [benchmark_scenario(n) for n in off] == list(OFF_DISTRIBUTION)
 
 
-def test_rows_have_both_costs_and_xi_only_with_a_sliding_surface(tmp_path):
+def test_rows_have_every_cost_and_xi_only_with_a_sliding_surface(tmp_path):
     result = run_benchmark(_specs("nsstc", "lqr"), [get_scenario("paper-zero")], episodes=2,
                            duration=SHORT, progress=False)  # fmt: skip
     for row in result.rows:
-        assert row["cost_paper"] > 0 and row["cost_tracking"] > 0
+        assert row["cost_paper"] > 0 and row["cost_tracking"] > 0 and row["cost_motion"] > 0
         assert math.isnan(row["mae_xi"]) == (row["policy"] == "lqr")
     nsstc = next(r for r in result.rows if r["policy"] == "nsstc")
     assert not nsstc["terminated"]
     assert nsstc["cost_tracking"] == pytest.approx(
         episode_cost("tracking", {**nsstc, "unfinished": 0.0})
     )
+    assert nsstc["cost_motion"] == pytest.approx(
+        episode_cost("motion", {**nsstc, "unfinished": 0.0})
+    )
     table = markdown_tables(result).split("Settling time")[0]
     for header in ("MSE θh [rad²]", "MAE ξ [-]", "MSE ξ [-]", "cost paper [-]",
-                   "cost tracking [-]", "TV(F) [N]", "peak F [N]"):  # fmt: skip
+                   "cost tracking [-]", "cost motion [-]", "TV(F) [N]", "peak F [N]"):  # fmt: skip
         assert header in table
     lqr = next(line for line in table.splitlines() if line.startswith("| lqr |"))
     assert " | - | - | " in lqr  # its two xi cells
@@ -180,7 +183,7 @@ def test_tuning_verdict_meets_and_states_the_trade_off():
 
 
 def test_lever_verdict_needs_every_criterion():
-    factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_tracking": 0.8}}
+    factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_motion": 0.8}}
     result = _as(_synthetic(factors=factors), "schedule")
     lines = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "does not meet" in lines[0] and "no nsstc-tuned-schedule on paper-zero" in lines[0]

@@ -10,10 +10,13 @@ import pytest
 from crane_gym import costs
 from crane_gym.actuator import DEFAULT_MAX_FORCE
 from crane_gym.costs import (
+    MOTION,
+    MOTION_TERMS,
     PAPER,
     PAPER_SCALES,
     PAPER_TERMS,
     PRESETS,
+    SCALED_TERMS,
     TRACKING,
     CostPreset,
     cost_metrics,
@@ -41,8 +44,9 @@ def test_stored_paper_scales_are_what_the_command_computes():
 
     rows = cost_scales.calibration_metrics()
     computed = cost_scales.compute_scales(rows)
-    assert set(computed) == set(PAPER_TERMS) == set(PAPER_SCALES)
-    for term in PAPER_TERMS:
+    assert set(computed) == set(SCALED_TERMS) == set(PAPER_SCALES)
+    assert set(PAPER_TERMS) | set(MOTION_TERMS) == set(SCALED_TERMS)
+    for term in SCALED_TERMS:
         assert PAPER_SCALES[term] == pytest.approx(computed[term], rel=1e-6), (
             f"{term}: run python -m tools.cost_scales --write"
         )
@@ -50,6 +54,7 @@ def test_stored_paper_scales_are_what_the_command_computes():
     # Normalised by their own means, Table 3 on the paper cases costs the weights' sum, 1.
     assert np.mean([PAPER(r) for r in rows]) == pytest.approx(1.0, rel=1e-6)
     assert sum(PAPER.weights[k] for k in PAPER_TERMS) == pytest.approx(1.0)
+    assert np.mean([MOTION(r) for r in rows]) == pytest.approx(1.0, rel=1e-6)
 
 
 def test_the_scales_block_is_rewritten_in_place(tmp_path):
@@ -62,7 +67,7 @@ def test_the_scales_block_is_rewritten_in_place(tmp_path):
     cost_scales.write_scales({"mae_position": 0.5}, target)
     text = target.read_text()
     assert text.startswith(
-        "head\n# BEGIN PAPER_SCALES (x)\nPAPER_SCALES = {\n    'mae_position': 0.5,"
+        'head\n# BEGIN PAPER_SCALES (x)\nPAPER_SCALES = {\n    "mae_position": 0.5,'
     )
     assert text.endswith("# END PAPER_SCALES\ntail\n")
     target.write_text("no block\n")
@@ -92,6 +97,21 @@ def test_paper_cost_by_hand():
     assert episode_cost("paper", traj) == pytest.approx(by_hand, rel=1e-12)
     assert PAPER.contributions(m)["mae_xi"] == pytest.approx(
         m["mae_xi"] / PAPER_SCALES["mae_xi"] / 6
+    )
+
+
+def test_motion_cost_by_hand():
+    """Position error and payload sway as MAE and the peak force, equally weighted."""
+    traj = _trajectory()
+    m = cost_metrics(traj)
+    assert m["peak_force"] == pytest.approx(np.max(np.abs(traj.force)))
+    assert m["mae_payload"] == pytest.approx(np.mean(np.abs(traj.state[:, 4])))
+    by_hand = sum(m[k] / PAPER_SCALES[k] for k in MOTION_TERMS) / 3
+    assert episode_cost("motion", traj) == pytest.approx(by_hand, rel=1e-12)
+    assert MOTION.terms == (*MOTION_TERMS, "terminated", "unfinished")
+    louder = Trajectory(traj.t, traj.state, 2.0 * traj.force, traj.target, xi=traj.xi)
+    assert episode_cost("motion", louder) - episode_cost("motion", traj) == pytest.approx(
+        m["peak_force"] / PAPER_SCALES["peak_force"] / 3
     )
 
 
@@ -155,7 +175,7 @@ def test_bad_presets_are_refused(weights, scales, match):
 
 
 def test_presets_are_frozen_data():
-    assert set(PRESETS) == {"paper", "tracking"}
+    assert set(PRESETS) == {"paper", "tracking", "motion"}
     with pytest.raises(TypeError):
         PAPER.weights["mae_xi"] = 2.0
     assert PAPER.to_dict()["weights"]["mae_position"] == pytest.approx(1 / 6)
@@ -167,7 +187,8 @@ def test_a_callable_is_accepted_where_a_preset_is():
         2 * np.mean(np.abs(traj.position_error))
     )
     assert episode_cost("paper", cost_metrics(traj)) == episode_cost("paper", traj)
-    with pytest.raises(ValueError, match=r"unknown cost 'nope'; presets: \['paper', 'tracking'\]"):
+    presets = r"\['motion', 'paper', 'tracking'\]"
+    with pytest.raises(ValueError, match=r"unknown cost 'nope'; presets: " + presets):
         resolve_cost("nope")
     with pytest.raises(ValueError, match="must be a preset name"):
         resolve_cost(3)

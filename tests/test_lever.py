@@ -68,35 +68,62 @@ def _sway_residual(k):
     return np.array([0.6 * np.sin(0.05 * k)], dtype=np.float32)
 
 
-def test_paper_return_equals_minus_horizon_times_the_episode_cost_of_the_1khz_record():
-    env = gym.make("DPCraneResidual-v0", reward="paper")
+@pytest.mark.parametrize("name", ["paper", "motion"])
+def test_preset_return_equals_minus_horizon_times_the_episode_cost_of_the_1khz_record(name):
+    preset = costs.PRESETS[name]
+    env = gym.make("DPCraneResidual-v0", reward=name)
     horizon = env.unwrapped.episode_duration
     total, traj, terminated = _scalar_episode(env, _sway_residual, NONZERO)
     assert not terminated
     assert traj.t.size == env.unwrapped.max_substeps
-    cost = costs.episode_cost(costs.PAPER, traj, horizon)
+    cost = costs.episode_cost(preset, traj, horizon)
     assert total == pytest.approx(-horizon * cost, rel=1e-9)
     assert total == pytest.approx(
-        episode_return(costs.PAPER, costs.cost_metrics(traj, horizon), horizon), rel=1e-9
+        episode_return(preset, costs.cost_metrics(traj, horizon), horizon), rel=1e-9
     )
 
 
-def test_paper_return_of_the_vector_env_equals_the_episode_cost_of_its_record():
-    env = make_tuning_vector(2, scenario="paper-nonzero")
-    assert env.reward == "paper"
+def test_a_step_pays_for_the_force_peak_it_makes():
+    """The peak term is charged as the episode's peak grows: the step with the initial
+    kick pays for all of it, and the charges add up to the episode's peak."""
+    peak_only = costs.CostPreset(
+        "peak", weights={"peak_force": 1.0}, scales={"peak_force": 100.0}
+    )
+    env = gym.make("DPCraneResidual-v0", reward=peak_only, episode_duration=2.0)
+    ctrl = env.unwrapped.controller
+    recorder = EpisodeRecorder(env.unwrapped, internals=lambda: {"xi": ctrl.xi})
+    env.reset(seed=0, options=ZERO)
+    rewards, truncated = [], False
+    while not truncated:
+        _, r, _, truncated, _ = env.step(np.zeros(1, dtype=np.float32))
+        rewards.append(r)
+    recorder.close()
+    peak = np.max(np.abs(recorder.trajectory(1.0, False).force))
+    assert sum(rewards) == pytest.approx(-2.0 * peak / 100.0, rel=1e-12)
+    assert rewards[0] < 0.0 and rewards[0] == min(rewards)  # NSSTC's kick is at the start
+    assert sum(r == 0.0 for r in rewards) > len(rewards) // 2  # no new peak, no charge
+
+
+@pytest.mark.parametrize("name", ["paper", "motion"])
+def test_preset_return_of_the_vector_env_equals_the_episode_cost_of_its_record(name):
+    kwargs = {} if name == "paper" else {"reward": name}
+    env = make_tuning_vector(2, scenario="paper-nonzero", **kwargs)
+    assert env.reward == name
     actions = np.array([[-1.0, 1.0], [1.0, -1.0]])
     record, returns = run_batch(
         env, [3, 3], lambda obs: actions, internals=lambda: {"xi": env.controller.xi}
     )
     for i in range(2):
-        cost = costs.episode_cost(costs.PAPER, record.trajectory(i), env.episode_duration)
+        cost = costs.episode_cost(name, record.trajectory(i), env.episode_duration)
         assert returns[i] == pytest.approx(-env.episode_duration * cost, rel=1e-9)
     assert returns[0] != returns[1]
 
 
-def test_a_terminated_episode_pays_the_stop_penalty_over_the_horizon():
+@pytest.mark.parametrize("name", ["paper", "motion"])
+def test_a_terminated_episode_pays_the_stop_penalty_over_the_horizon(name):
+    preset = costs.PRESETS[name]
     env = gym.make(
-        "DPCraneResidual-v0", reward="paper", max_force=2500.0, residual_scale=1.0,
+        "DPCraneResidual-v0", reward=name, max_force=2500.0, residual_scale=1.0,
         rail_limits=(-1.0, 1.5),
     )  # fmt: skip
     horizon = env.unwrapped.episode_duration
@@ -104,11 +131,11 @@ def test_a_terminated_episode_pays_the_stop_penalty_over_the_horizon():
     assert terminated
     metrics = costs.cost_metrics(traj, horizon)
     assert 0.0 < metrics["unfinished"] < 1.0
-    expected = episode_return(costs.PAPER, metrics, horizon)
+    expected = episode_return(preset, metrics, horizon)
     assert total == pytest.approx(expected, rel=1e-9)
-    parts = costs.PAPER.contributions(metrics)
+    parts = preset.contributions(metrics)
     stop = horizon * (parts["terminated"] + parts["unfinished"])
-    assert stop >= horizon * costs.PAPER.weights["terminated"] > 0.0
+    assert stop >= horizon * preset.weights["terminated"] > 0.0
     assert total < -stop  # the measured terms come on top
 
 
@@ -396,3 +423,36 @@ def test_the_docstring_lever_table_is_what_the_command_computes():
     assert lever_table.docstring_table(doc) == lever_table.lever_table(), (
         "stale: run python -m tools.lever_table"
     )
+
+
+# The F-schedule frontier (tools/lever_frontier.py) -----------------------------------
+def test_a_zero_blend_schedule_is_nsstc_alone_and_a_late_blend_moves_the_cart_sooner():
+    from tools import lever_frontier as lf
+
+    runner = lf.ScheduleRunner("paper-zero", 3)
+    try:
+        knots = len(lf.KNOTS)
+        schedules = np.vstack([np.full(knots, np.nan), np.zeros(knots), np.full(knots, 1.0)])
+        schedules[2, :3] = 0.0  # Table 3's F for the first second, then the designed one
+        m = runner.metrics(schedules, [5, 5, 5])
+    finally:
+        runner.close()
+    for name in lf.METRICS:
+        assert m[name][0] == m[name][1]
+    assert m["mae_position"][2] < 0.9 * m["mae_position"][0]
+    assert m["peak_force"][2] == pytest.approx(m["peak_force"][0])  # the kick is Table 3's
+
+
+def test_the_frontier_score_penalises_payload_and_peak_only_past_their_bounds():
+    from tools import lever_frontier as lf
+
+    rel = {
+        "mae_position": np.array([-0.2, -0.2, -0.2, -0.3]),
+        "mae_payload": np.array([-0.05, 0.0, -0.05, -0.05]),
+        "peak_force": np.array([0.0, 0.0, 0.1, 0.0]),
+    }
+    score = lf._score(rel)
+    assert score[0] == pytest.approx(-0.2)
+    assert score[1] == pytest.approx(-0.2 + lf.PENALTY * lf.PAYLOAD_MARGIN)
+    assert score[2] == pytest.approx(-0.2 + lf.PENALTY * 0.1)
+    assert np.argmin(score) == 3

@@ -2,7 +2,8 @@
 :mod:`crane_gym.costs`: ``python -m tools.cost_scales`` prints them, ``--write``
 rewrites the ``PAPER_SCALES`` block of ``crane_gym/costs.py``.
 
-Each scale is the mean of its term (:data:`crane_gym.costs.PAPER_TERMS`) under Table 3's
+Each scale is the mean of its term (:data:`crane_gym.costs.SCALED_TERMS`: the ``"paper"``
+and ``"motion"`` terms) under Table 3's
 NSSTC-ISM on the paper's two cases, ``paper-zero`` and ``paper-nonzero``: 10 s
 episodes recorded at 1 kHz, seeds :data:`CALIBRATION_SEEDS` for the unmatched
 disturbance of each case. ``tests/test_costs.py`` checks that the stored scales equal
@@ -12,13 +13,14 @@ what this command computes.
 from __future__ import annotations
 
 import argparse
+import json
 import re
 from pathlib import Path
 
 import numpy as np
 
 from agents.tuning.evaluate import EpisodeSetup, GainEvaluator
-from crane_gym.costs import PAPER_TERMS
+from crane_gym.costs import SCALED_TERMS
 
 COMMAND = "python -m tools.cost_scales --write"
 COSTS_FILE = Path(__file__).resolve().parents[1] / "crane_gym" / "costs.py"
@@ -45,9 +47,9 @@ def calibration_metrics() -> list[dict[str, float]]:
 
 
 def compute_scales(rows: list[dict[str, float]] | None = None) -> dict[str, float]:
-    """Mean of every paper term over both cases and the calibration seeds."""
+    """Mean of every scaled term over both cases and the calibration seeds."""
     rows = calibration_metrics() if rows is None else rows
-    return {k: float(np.mean([r[k] for r in rows])) for k in PAPER_TERMS}
+    return {k: float(np.mean([r[k] for r in rows])) for k in SCALED_TERMS}
 
 
 def source_text() -> str:
@@ -57,8 +59,9 @@ def source_text() -> str:
 
 def block_text(scales: dict[str, float]) -> str:
     lines = ["PAPER_SCALES = {"]
-    lines += [f"    {k!r}: {v!r}," for k, v in scales.items()]
-    lines += ["}", f"PAPER_SCALES_SOURCE = {source_text()!r}", ""]
+    # json.dumps: double-quoted strings, as the formatter writes them
+    lines += [f"    {json.dumps(k)}: {v!r}," for k, v in scales.items()]
+    lines += ["}", f"PAPER_SCALES_SOURCE = {json.dumps(source_text())}", ""]
     return "\n".join(lines)
 
 

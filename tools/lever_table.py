@@ -36,7 +36,7 @@ BEGIN = f"<!-- BEGIN LEVER TABLE: {COMMAND} (do not edit) -->"
 END = "<!-- END LEVER TABLE -->"
 #: The settings of the table: the corners of the default ranges and Table 3's point.
 SETTINGS = ((2.0, 1.0), (2.0, 100.0), (10.0, 1.0), (10.0, 100.0), (3.0, 50.0))
-REWARDS = ("tracking", "paper")
+REWARDS = ("tracking", "paper", "motion")
 SEED = 0
 #: The payload of the safety check [kg] (Table 2's is 4.5) and the corners it visits.
 HEAVY_PAYLOAD = 9.0
@@ -72,7 +72,7 @@ def lever_table(seed: int = SEED) -> str:
     returns = {r: tuning_returns(SETTINGS, r, seed, scenario="paper-zero") for r in REWARDS}
     gains = returns[REWARDS[0]][1]
     lines = [
-        f"| theta | gamma | {' | '.join(f'return, ``reward={r!r}``' for r in REWARDS)} |",
+        f"| theta | gamma | {' | '.join(f'``reward={r!r}``' for r in REWARDS)} |",
         "|---|---|" + "---|" * len(REWARDS),
     ]
     for i, (theta, gamma) in enumerate(gains):

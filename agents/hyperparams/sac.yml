@@ -56,22 +56,23 @@ DPCraneResidual-v0: &sac_in_the_loop
   gamma: 0.98
 
 # The extended tuner (every NSSTC gain and the schedule of the state feedback F
-# between Table 3's and the designed one) on tracking. ForceBudget with a fixed budget
-# near NSSTC's own peak on the paper cases: a budget relative to the force at the
-# start would be exceeded by the controller's own later force on random starts.
+# between Table 3's and the designed one) on the "motion" reward: the cart error, the
+# payload sway and the episode's peak force, each over its Table 3 value. Its lever
+# asks for all three at once: a faster F alone swings the payload more and, blended
+# in while the error is large, raises the force peak.
 DPCraneGainSchedule-v0:
   <<: *sac_in_the_loop
   env_wrapper:
     - agents.wrappers.RandomizedStart:
         targets: [0.5, 1.5]
-    - agents.wrappers.ForceBudget:
-        budget: 110.0
   env_kwargs:
     control_period: 0.05
     scenario: mismatch
+    reward: motion
     baseline_subtracted: true
     observe_plant: true
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 2.8e5
+  gamma: 0.99
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
 # ranges that stay safe on a plant the controller does not know.

@@ -87,10 +87,10 @@ CAMPAIGNS = {
     "lever": Campaign(
         ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"),
         LEVER_SPACES,
-        cost="tracking",
+        cost="motion",
         doc="docs/TUNING_LEVER.md",
         yardstick_for=(
-            "the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `tracking` reward)"
+            "the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `motion` reward)"
         ),
     ),
 }

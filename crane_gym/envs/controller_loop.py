@@ -530,16 +530,17 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     surface integral, ``w`` and the clock carry on.
 
     How much the gains move the return: ``DPCraneTuning-v0`` on ``paper-zero``
-    (seed 0) holding each setting for the whole episode, under both named rewards:
+    (seed 0) holding each setting for the whole episode: the return under each named
+    reward:
 
     <!-- BEGIN LEVER TABLE: python -m tools.lever_table (do not edit) -->
-    | theta | gamma | return, ``reward='tracking'`` | return, ``reward='paper'`` |
-    |---|---|---|---|
-    | 2 | 1 | -1.8435 | -9.7892 |
-    | 2 | 100 | -1.8444 | -9.6833 |
-    | 10 | 1 | -1.8434 | -10.0069 |
-    | 10 | 100 | -1.8437 | -9.8589 |
-    | 3 | 50 | -1.8439 | -9.6028 |
+    | theta | gamma | ``reward='tracking'`` | ``reward='paper'`` | ``reward='motion'`` |
+    |---|---|---|---|---|
+    | 2 | 1 | -1.8435 | -9.7892 | -10.5126 |
+    | 2 | 100 | -1.8444 | -9.6833 | -10.5192 |
+    | 10 | 1 | -1.8434 | -10.0069 | -10.5352 |
+    | 10 | 100 | -1.8437 | -9.8589 | -10.5410 |
+    | 3 | 50 | -1.8439 | -9.6028 | -10.5294 |
     <!-- END LEVER TABLE -->
 
     ## Action Space
@@ -715,14 +716,20 @@ per second of simulated time, so returns compare across control periods:
   ``episode_duration`` (an episode's cost, like the other terms, times the horizon).
   An episode that reaches its horizon returns ``-H * costs.episode_cost(PAPER, ...)``
   of its 1 kHz record (:func:`crane_gym.envs.step_signals.episode_return`).
+* ``"motion"``: :data:`crane_gym.costs.MOTION`, accrued the same way: the cart error
+  and payload sway per substep, and the peak force as it grows: a step that raises
+  the episode's peak ``|F|`` from ``p`` to ``p'`` pays ``-H * w / scale * (p' - p)``.
+  It prices what moving faster costs (sway, force peak); the gain-schedule agent's
+  reward.
 * a :class:`crane_gym.costs.CostPreset` whose terms accrue (``mae_*`` and ``mse_*`` of
-  position, hook, payload, force and xi, ``force_variation_rate``, ``terminated``,
-  ``unfinished``), the same way; e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``.
+  position, hook, payload, force and xi, ``force_variation_rate``, ``peak_force``,
+  ``terminated``, ``unfinished``), the same way; e.g.
+  ``PAPER.replace(weights={"mae_xi": 0.0})``.
 * a callable ``reward(signals) -> float`` (``(N,)`` in the vector env), called once
   per step with the step's :class:`~crane_gym.envs.step_signals.StepSignals`: the
   substep times, true states, applied forces, ``xi`` and ``v``, which samples are
-  valid, the force before the step, the target, whether a constraint ended the
-  episode, its substeps so far, ``dt`` and the horizon.
+  valid, the force before the step, the episode's peak force before it, the target,
+  whether a constraint ended the episode, its substeps so far, ``dt`` and the horizon.
 
 ``baseline_subtracted=True`` subtracts the reward of the baseline alone (the
 neutral action: zero residual, or the default gains) run in lockstep on the same

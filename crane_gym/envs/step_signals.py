@@ -8,6 +8,8 @@
   control period, i.e. accrued per second of simulated time, so returns compare
   across control periods;
 * ``"paper"``: :data:`crane_gym.costs.PAPER` accrued per second (:class:`PresetReward`);
+* ``"motion"``: :data:`crane_gym.costs.MOTION` (position error, payload sway, peak
+  force) accrued the same way;
 * a :class:`~crane_gym.costs.CostPreset` whose terms can be accrued substep by
   substep (:data:`ACCRUED_TERMS`), e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``
   for a controller without a sliding variable, or :data:`crane_gym.costs.TRACKING`
@@ -20,9 +22,12 @@ crane, exactly as :mod:`crane_gym.recording` records an episode: the true state 
 each substep's start, the cart force applied over it and the controller's ``xi``
 right after it computed that substep's input. So an episode's return under a preset
 equals ``-(T * measured + H * stop)``, with ``measured`` the preset's measured terms
-and ``stop`` its stop terms on the 1 kHz record of the episode (``T`` its duration,
-``H`` the horizon ``episode_duration``, :func:`episode_return`); for an episode that
-runs to its horizon that is ``-H * costs.episode_cost(preset, record)``.
+and ``stop`` its stop terms and the peak force on the 1 kHz record of the episode (``T``
+its duration, ``H`` the horizon ``episode_duration``, :func:`episode_return`); for an
+episode that runs to its horizon that is ``-H * costs.episode_cost(preset, record)``.
+The peak is charged as it grows: a step that raises the episode's peak ``|F|`` from
+``p`` to ``p'`` pays ``H * w / scale * (p' - p)``, so the charges of an episode add up
+to its peak and a step pays for the peak it makes.
 """
 
 from __future__ import annotations
@@ -44,8 +49,8 @@ __all__ = [
     "resolve_reward",
 ]
 
-#: The named rewards.
-REWARD_NAMES = ("tracking", "paper")
+#: The named rewards (``"tracking"`` is the crane's own; the others are cost presets).
+REWARD_NAMES = ("tracking", "paper", "motion")
 #: Measured terms accrued substep by substep: the signal and its power (``mae_*``: 1,
 #: ``mse_*``: 2). ``force_variation_rate`` accrues ``|F_k - F_{k-1}|``; the stop terms
 #: ``terminated`` and ``unfinished`` are charged when the episode terminates.
@@ -57,8 +62,11 @@ ACCRUED_TERMS = (
         for kind in ("mae", "mse")
     ),
     "force_variation_rate",
+    "peak_force",
 )
 STOP_TERMS = ("terminated", "unfinished")
+#: The terms charged once per episode, over the horizon ``H`` (not per second).
+HORIZON_TERMS = (*STOP_TERMS, "peak_force")
 SUMMARY_KEYS = ("xi_start", "mean_reaching", "mean_force", "duration")
 
 
@@ -77,6 +85,7 @@ class StepSignals(NamedTuple):
     reaching: np.ndarray  # (N, K) its reaching-law value v (0 without one)
     active: np.ndarray  # (N, K) bool
     previous_force: np.ndarray  # (N,) force of the substep before the step (NaN at a start)
+    peak_before: np.ndarray  # (N,) the episode's peak |F| before the step (0 at a start)
     target: np.ndarray  # (N,) the task's target position [m]
     terminated: np.ndarray  # (N,) bool: a constraint ended the episode in this step
     samples: np.ndarray  # (N,) substeps the episode has run, this step's included
@@ -120,6 +129,8 @@ class SubstepSignals:
         self.active = np.zeros((n, k), dtype=bool)
         self.previous_force = np.full(n, np.nan)
         self.step_previous_force = self.previous_force.copy()
+        self.peak_force = np.zeros(n)  # the episode's peak |F| so far
+        self.step_peak_before = self.peak_force.copy()
         self.samples = np.zeros(n, dtype=np.int64)
         #: The last step per instance: ``xi`` at its first substep, the means of ``v``
         #: and of the applied force, and its duration [s] (0 before the first step).
@@ -168,6 +179,9 @@ class SubstepSignals:
                 arr[idle] = np.nan
             self.state[idle] = np.nan
         self.step_previous_force = self.previous_force.copy()
+        self.step_peak_before = self.peak_force.copy()
+        step_peak = np.where(active, np.abs(self.force), 0.0).max(axis=1)
+        self.peak_force = np.maximum(self.peak_force, step_peak)
         rows = np.flatnonzero(counts)
         self.previous_force[rows] = self.force[rows, counts[rows] - 1]
         self.samples += counts
@@ -182,6 +196,7 @@ class SubstepSignals:
     def restart(self, mask) -> None:
         """Instances in ``mask`` start an episode: no previous force, no samples."""
         self.previous_force[mask] = np.nan
+        self.peak_force[mask] = 0.0
         self.samples[mask] = 0
         for value in self.summary.values():
             value[mask] = 0.0
@@ -195,6 +210,7 @@ class SubstepSignals:
             self.reaching,
             self.active,
             self.step_previous_force,
+            self.step_peak_before,
             np.asarray(target, dtype=np.float64),
             np.asarray(terminated, dtype=bool),
             self.samples,
@@ -208,7 +224,9 @@ class PresetReward:
 
     Per substep ``-dt * sum_k w_k |s_k|^p_k / scale_k`` over the measured terms
     (signals at the substep's start), ``-w / scale * |F_k - F_{k-1}|`` for
-    ``force_variation_rate`` (none at an episode's first substep) and, when a
+    ``force_variation_rate`` (none at an episode's first substep), per step
+    ``-H * w / scale`` times the rise of the episode's peak ``|F|`` for
+    ``peak_force`` and, when a
     constraint ends the episode, ``-H * (w_t / s_t + w_u / s_u * unfinished)`` with
     ``unfinished = 1 - T / H`` clipped to ``[0, 1]`` (``T`` the episode's duration,
     ``H`` its horizon): the stop costs at least what running to the horizon at the
@@ -232,6 +250,7 @@ class PresetReward:
                 power = 1 if kind == "mae" else 2
                 self._measured.append((_SIGNALS.get(name, name), power, coef[term]))
         self._variation = coef.get("force_variation_rate", 0.0)
+        self._peak = coef.get("peak_force", 0.0)
         self._stop = (coef.get("terminated", 0.0), coef.get("unfinished", 0.0))
 
     def __call__(self, s: StepSignals) -> np.ndarray:
@@ -244,6 +263,9 @@ class PresetReward:
         total *= s.dt
         if self._variation:
             total += self._variation * _force_variation(s)
+        if self._peak:
+            step_peak = np.where(active, np.abs(s.force), 0.0).max(axis=1)
+            total += self._peak * s.horizon * np.maximum(step_peak - s.peak_before, 0.0)
         if any(self._stop) and s.terminated.any():
             unfinished = np.clip(1.0 - s.samples * s.dt / s.horizon, 0.0, 1.0)
             stop = s.horizon * (self._stop[0] + self._stop[1] * unfinished)
@@ -267,8 +289,8 @@ def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
     if isinstance(reward, str):
         if reward == "tracking":
             return None
-        if reward == "paper":
-            return PresetReward(costs.PAPER)
+        if reward in REWARD_NAMES:
+            return PresetReward(costs.PRESETS[reward])
         raise ValueError(
             f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset or a "
             f"callable of StepSignals, got {reward!r}"
@@ -300,8 +322,8 @@ def checked_rewards(values, num_envs: int) -> np.ndarray:
 def episode_return(preset: costs.CostPreset, metrics, horizon: float) -> float:
     """The return a :class:`PresetReward` of ``preset`` accrues over an episode whose
     :func:`crane_gym.costs.cost_metrics` (with ``horizon``) are ``metrics``:
-    ``-(T * measured + H * stop)``, ``T = metrics["duration"]``, ``H = horizon``."""
+    ``-(T * measured + H * (stop + peak))``, ``T = metrics["duration"]``, ``H = horizon``."""
     parts = preset.contributions(metrics)
-    stop = sum(v for k, v in parts.items() if k in STOP_TERMS)
-    measured = sum(v for k, v in parts.items() if k not in STOP_TERMS)
+    stop = sum(v for k, v in parts.items() if k in HORIZON_TERMS)
+    measured = sum(v for k, v in parts.items() if k not in HORIZON_TERMS)
     return -(metrics["duration"] * measured + horizon * stop)

@@ -1,24 +1,24 @@
 baseline: nsstc
 controller_kwargs:
-  theta: 4.853241455811629
-  gamma: 26.251176520440342
-  lambda1: 7.485880598402611
-  lambda2: 31.41164985132455
-  lambda3: 1.4082543690293599
-  lambda4: 5.9232272730242395
-  surface_blend: 0.9243270780105481
+  theta: 2.582030658906899
+  gamma: 3.55398756280823
+  lambda1: 18.269712344155153
+  lambda2: 3.086015019315219
+  lambda3: 5.98185042046916
+  lambda4: 2.543112835815089
+  surface_blend: 0.09479177146151846
 scenario: noisy
-cost: tracking
-study: nsstc-noisy-tracking-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: motion
+study: nsstc-noisy-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 0.14004566505026642
+training_cost: 1.2683116054277788
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 0.13972648373553395
-  table3_cost: 0.18606470511818438
+  cost: 1.2642882804285933
+  table3_cost: 1.5656047146311616
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever

@@ -1,24 +1,24 @@
 baseline: nsstc
 controller_kwargs:
-  theta: 2.148736474448235
-  gamma: 42.839302731377764
-  lambda1: 12.64721357665514
-  lambda2: 23.802978856526387
-  lambda3: 0.942157476539117
-  lambda4: 4.077734394866637
-  surface_blend: 0.91360311617255
+  theta: 3.0
+  gamma: 50.0
+  lambda1: 30.0
+  lambda2: 30.0
+  lambda3: 20.0
+  lambda4: 5.0
+  surface_blend: 0.0
 scenario: paper-zero
-cost: tracking
-study: nsstc-paper-zero-tracking-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: motion
+study: nsstc-paper-zero-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 0.13806018343577825
+training_cost: 1.033473702414751
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 0.13861081120810742
-  table3_cost: 0.1827228693425373
+  cost: 1.0397624878420428
+  table3_cost: 1.0397624878420428
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever

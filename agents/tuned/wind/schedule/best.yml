@@ -1,24 +1,24 @@
 baseline: nsstc
 controller_kwargs:
-  theta: 2.4402494429304893
-  gamma: 13.094878233499045
-  lambda1: 4.211010510748655
-  lambda2: 9.384473242468767
-  lambda3: 12.204653031326636
-  lambda4: 0.07317726032617354
-  surface_blend: 0.18541812377127528
+  theta: 5.224101487328891
+  gamma: 12.203887895923582
+  lambda1: 0.515562702892111
+  lambda2: 11.42334313915229
+  lambda3: 5.13523439500597
+  lambda4: 0.04600152425122195
+  surface_blend: 0.13490843142942172
 scenario: wind
-cost: tracking
-study: nsstc-wind-tracking-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: motion
+study: nsstc-wind-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 80.59241212126045
+training_cost: 17.971456520257934
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 79.6485017323131
-  table3_cost: 100.5043728937424
+  cost: 17.319877945130134
+  table3_cost: 21.423654362467296
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever
