@@ -542,3 +542,15 @@ def test_native_vector_levers_equal_scalar_envs(case):
     scalar, vector = scalar_and_vector(env_id, **{**TERMINATING, **ENDING[env_id], **kwargs})
     _, (terminations, truncations) = run_pair(scalar, vector, 150, uniform)
     assert terminations + truncations >= N  # every instance ended an episode at least once
+
+
+def test_native_vector_gain_schedule_env_equals_scalar_envs_on_the_motion_reward():
+    """The peak-force term accrues per instance across terminations and autoresets,
+    with the baseline twin subtracted, as the shipped lever agent trains."""
+    kwargs = {**TERMINATING, **ENDING["DPCraneGainSchedule-v0"]}
+    scalar, vector = scalar_and_vector(
+        "DPCraneGainSchedule-v0", reward="motion", baseline_subtracted=True,
+        observe_plant=True, scenario="mismatch", **kwargs,
+    )  # fmt: skip
+    _, (terminations, truncations) = run_pair(scalar, vector, 300, uniform)
+    assert terminations + truncations >= 2
