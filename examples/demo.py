@@ -1,6 +1,6 @@
 """The README's demo: the paper's controllers, the classical yardsticks and the shipped agents.
 
-    python examples/demo.py                  # about a minute on 2 cores
+    python examples/demo.py                  # under two minutes on 2 cores
     python examples/demo.py --episodes 100   # tighter confidence intervals
 
 Runs ``agents.benchmark`` on the paper's two cases (zero initial state and
