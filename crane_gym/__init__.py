@@ -48,7 +48,8 @@ ENV_IDS = {
         "vector_entry_point": "baselines.envs:make_tuning_vector",
         "kwargs": {},
     },
-    # The extended tuner: every NSSTC gain and the state-feedback schedule, on tracking.
+    # The extended tuner: every NSSTC gain and the state-feedback schedule, on tracking by
+    # default (its shipped agent trains on reward="motion").
     "DPCraneGainSchedule-v0": {
         "entry_point": "baselines.envs:make_tuning_env",
         "vector_entry_point": "baselines.envs:make_tuning_vector",

@@ -104,6 +104,20 @@ def test_a_step_pays_for_the_force_peak_it_makes():
     assert sum(r == 0.0 for r in rewards) > len(rewards) // 2  # no new peak, no charge
 
 
+def test_every_episode_pays_its_own_force_peak():
+    """The running peak restarts with the episode: the same episode twice returns the
+    same, each -H times its own motion cost."""
+    env = gym.make("DPCraneGainSchedule-v0", reward="motion", episode_duration=1.0)
+    half = np.zeros(7, dtype=np.float32)
+    returns = []
+    for _ in range(2):
+        total, traj, terminated = _scalar_episode(env, lambda k: half, ZERO)
+        assert not terminated
+        assert total == pytest.approx(-1.0 * costs.episode_cost("motion", traj, 1.0), rel=1e-9)
+        returns.append(total)
+    assert returns[0] == returns[1]
+
+
 @pytest.mark.parametrize("name", ["paper", "motion"])
 def test_preset_return_of_the_vector_env_equals_the_episode_cost_of_its_record(name):
     kwargs = {} if name == "paper" else {"reward": name}
@@ -427,20 +441,26 @@ def test_the_docstring_lever_table_is_what_the_command_computes():
 
 # The F-schedule frontier (tools/lever_frontier.py) -----------------------------------
 def test_a_zero_blend_schedule_is_nsstc_alone_and_a_late_blend_moves_the_cart_sooner():
+    from crane_gym.metrics import episode_metrics
     from tools import lever_frontier as lf
 
-    runner = lf.ScheduleRunner("paper-zero", 3)
+    runner = lf.ScheduleRunner("paper-zero", 2)
     try:
         knots = len(lf.KNOTS)
-        schedules = np.vstack([np.full(knots, np.nan), np.zeros(knots), np.full(knots, 1.0)])
-        schedules[2, :3] = 0.0  # Table 3's F for the first second, then the designed one
-        m = runner.metrics(schedules, [5, 5, 5])
+        schedules = np.vstack([np.zeros(knots), np.full(knots, 1.0)])
+        schedules[1, :3] = 0.0  # Table 3's F for the first second, then the designed one
+        m = runner.metrics(schedules, [5, 5])
     finally:
         runner.close()
-    for name in lf.METRICS:
-        assert m[name][0] == m[name][1]
-    assert m["mae_position"][2] < 0.9 * m["mae_position"][0]
-    assert m["peak_force"][2] == pytest.approx(m["peak_force"][0])  # the kick is Table 3's
+    alone = _vector(
+        "DPCraneResidual-v0", 1, scenario="paper-zero", control_period=lf.CONTROL_PERIOD
+    )
+    record, _ = run_batch(alone, [5], record_internals=())
+    nsstc = episode_metrics(record.trajectory(0))
+    for name in lf.METRICS:  # NSSTC alone, through another env and channel
+        assert m[name][0] == pytest.approx(nsstc[name], rel=1e-12)
+    assert m["mae_position"][1] < 0.9 * m["mae_position"][0]
+    assert m["peak_force"][1] == pytest.approx(m["peak_force"][0])  # the kick is Table 3's
 
 
 def test_the_frontier_score_penalises_payload_and_peak_only_past_their_bounds():

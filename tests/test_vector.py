@@ -546,11 +546,12 @@ def test_native_vector_levers_equal_scalar_envs(case):
 
 def test_native_vector_gain_schedule_env_equals_scalar_envs_on_the_motion_reward():
     """The peak-force term accrues per instance across terminations and autoresets,
-    with the baseline twin subtracted, as the shipped lever agent trains."""
-    kwargs = {**TERMINATING, **ENDING["DPCraneGainSchedule-v0"]}
+    with the baseline twin subtracted, on the plant draws and the control period the
+    shipped lever agent trains with."""
+    kwargs = {**TERMINATING, **ENDING["DPCraneGainSchedule-v0"], "control_period": 0.05}
     scalar, vector = scalar_and_vector(
         "DPCraneGainSchedule-v0", reward="motion", baseline_subtracted=True,
         observe_plant=True, scenario="mismatch", **kwargs,
     )  # fmt: skip
-    _, (terminations, truncations) = run_pair(scalar, vector, 300, uniform)
-    assert terminations + truncations >= 2
+    _, (terminations, truncations) = run_pair(scalar, vector, 120, uniform)
+    assert terminations >= 1 and truncations >= 2

@@ -9,12 +9,14 @@ tool searches the channel directly: an open-loop schedule of ``surface_blend``
 per scenario, by the cross-entropy method on search seeds (``TUNE_SEED_START``
 onward), scored by the position MAE with penalties for a payload MAE above
 ``1 - PAYLOAD_MARGIN`` of NSSTC's or any peak force above NSSTC's (means over the
-search seeds). The best schedule found is then run against NSSTC on the benchmark's
-held-out seeds, paired, and written to ``docs/LEVER_FRONTIER.md`` with its figure.
+search seeds). The best schedule this search finds is then run against NSSTC on the
+benchmark's held-out seeds, paired, and written to ``docs/LEVER_FRONTIER.md`` with its
+figure.
 
-An open-loop schedule cannot see the plant, so on ``mismatch`` it is a lower bound of
-what a feedback policy on the same channel could do; on the paper cases the
-episodes differ only in the disturbance draws.
+What it shows is what one searched schedule reaches, not a bound: a search that finds
+no schedule meeting the criteria does not show that none exists; and a schedule tuned
+for one scenario may do what one policy trained over many starts, targets and plants
+does not (and the reverse: an open-loop schedule cannot see the plant).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 
 import crane_gym  # noqa: F401  (registers the ids)
 from agents.scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
-from agents.stats import holm, paired_relative_difference, signed_rank_test
+from agents.stats import ALPHA, MIN_PAIRS, holm, paired_relative_difference, signed_rank_test
 from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS
 from crane_gym.metrics import episode_metrics
 from crane_gym.recording import run_batch
@@ -158,15 +160,25 @@ def _percent(interval) -> str:
     return text
 
 
+def _significant(cell: dict, p: float) -> int:
+    """-1: significantly lower, +1: significantly higher, 0: neither (the benchmark's
+    rule: Holm-adjusted p below ALPHA with MIN_PAIRS pairs, the direction from the
+    rank-biserial correlation)."""
+    test = cell["test"]
+    if p >= ALPHA or test.wins + test.ties + test.losses < MIN_PAIRS:
+        return 0
+    return -1 if test.rank_biserial < 0 else 1
+
+
 def _meets(cells: dict, p: dict) -> bool:
+    """The target's criteria against NSSTC (``agents.verdicts``); the fourth, against
+    the best fixed gains on the motion cost, is the agent's alone."""
     position = cells["mae_position"]["relative"]
-    payload, peak = cells["mae_payload"], cells["peak_force"]
     return (
         position is not None
         and position.mean <= -LEVER_POSITION_GAIN
-        and payload["relative"].mean < 0
-        and p["mae_payload"] < 0.05
-        and not (peak["relative"].mean > 0 and p["peak_force"] < 0.05)
+        and _significant(cells["mae_payload"], p["mae_payload"]) < 0
+        and _significant(cells["peak_force"], p["peak_force"]) <= 0
     )
 
 
@@ -183,24 +195,31 @@ def page(results: dict, schedules: dict, s: Search, seconds: float) -> str:
         "",
         "The gain-schedule agent's target asks for a position MAE at least "
         f"{LEVER_POSITION_GAIN:.0%} below Table 3's NSSTC, a significantly lower payload MAE "
-        "and a peak force not significantly larger. This page asks whether the channel "
-        "can do that at all, without learning: an open-loop schedule of `surface_blend` "
+        "and a peak force not significantly larger. This page asks what its channel "
+        "reaches without learning: an open-loop schedule of `surface_blend` "
         f"(piecewise linear through the knots {', '.join(f'{k:g}' for k in KNOTS)} s, "
         "the other gains at Table 3's), searched per scenario by the cross-entropy "
         f"method ({s.iterations} rounds of {s.population} schedules, {s.elites} elites) on "
         f"search seeds from {TUNE_SEED_START} ({s.search_seeds} per schedule on the paper "
         f"cases, {s.mismatch_search_seeds} on mismatch), scored by the position MAE with "
         f"penalties for a payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak "
-        "above NSSTC's. The best schedule is then run against NSSTC on the benchmark's "
-        f"{s.eval_seeds} held-out seeds (from {BENCHMARK_SEED_START}). An open-loop "
-        "schedule cannot see the plant: on mismatch it bounds what a feedback policy "
-        "could do from below.",
+        "above NSSTC's. The best schedule the search found is then run against NSSTC on "
+        f"the benchmark's {s.eval_seeds} held-out seeds (from {BENCHMARK_SEED_START}). "
+        "It shows what one searched schedule reaches, not a bound: a search that finds "
+        "none meeting the criteria does not show that none exists, a schedule tuned for "
+        "one scenario may do what one policy trained over many starts, targets and plants "
+        "does not, and an open-loop schedule cannot see the plant.",
         "",
         "Change against NSSTC (paired mean difference over NSSTC's mean, seeded bootstrap "
         "95% interval; p: two-sided Wilcoxon signed-rank test, Holm-corrected over the "
-        "table):",
+        f"{len(family)} tests of this table, a smaller family than the benchmark's). The last "
+        "column applies the target's criteria against NSSTC as `agents.verdicts` does "
+        f"(position at least {LEVER_POSITION_GAIN:.0%} lower; payload significantly lower; "
+        "peak not significantly higher); the target's fourth criterion, a motion cost "
+        "below the best fixed gains', is the agent's alone:",
         "",
-        "| scenario | position MAE | p | payload MAE | p | peak force | p | meets the target |",
+        "| scenario | position MAE | p | payload MAE | p | peak force | p "
+        "| meets the criteria against NSSTC |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for sc, cells in results.items():

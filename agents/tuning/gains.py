@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines import CONTROLLERS
-from crane_gym.costs import PAPER_TERMS, PRESETS, CostLike, CostPreset, resolve_cost
+from crane_gym.costs import PRESETS, SCALED_TERMS, CostLike, CostPreset, resolve_cost
 from crane_gym.scenarios import get_scenario
 
 from ..scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
@@ -31,7 +31,7 @@ from .study import StudyOptions
 __all__ = ["GainResult", "GainStudy", "check_training_seeds", "gain_evaluate", "tune_gains"]
 
 #: Episode metrics kept with every trial (means over its episodes).
-TRIAL_METRICS = (*PAPER_TERMS, "mse_position", "terminated", "duration", "success")
+TRIAL_METRICS = (*SCALED_TERMS, "mse_position", "terminated", "duration", "success")
 
 
 def check_training_seeds(seed_start: int, episodes: int) -> range:

@@ -42,6 +42,7 @@ REPO = Path(__file__).resolve().parents[2]
 SHOWN_METRICS = (
     "mae_position",
     "mae_payload",
+    "peak_force",
     "mae_force",
     "force_variation_rate",
     "terminated",

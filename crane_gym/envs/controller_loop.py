@@ -627,7 +627,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
     ``baselines.envs.make_tuning_env``. ``DPCraneGainSchedule-v0`` is the same env
     with every NSSTC tunable (theta, gamma, lambda1..lambda4, surface_blend),
-    ``ranges="safe"`` and ``reward="tracking"``: the extended tuner. The controller
+    ``ranges="safe"`` and ``reward="tracking"``: the extended tuner (its shipped agent
+    trains with ``reward="motion"``, ``agents/hyperparams/sac.yml``). The controller
     computes on the measured state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
@@ -728,8 +729,9 @@ per second of simulated time, so returns compare across control periods:
 * a callable ``reward(signals) -> float`` (``(N,)`` in the vector env), called once
   per step with the step's :class:`~crane_gym.envs.step_signals.StepSignals`: the
   substep times, true states, applied forces, ``xi`` and ``v``, which samples are
-  valid, the force before the step, the episode's peak force before it, the target,
-  whether a constraint ended the episode, its substeps so far, ``dt`` and the horizon.
+  valid, the force before the step, the target, whether a constraint ended the
+  episode, its substeps so far, ``dt``, the horizon and the episode's peak force
+  before and after the step.
 
 ``baseline_subtracted=True`` subtracts the reward of the baseline alone (the
 neutral action: zero residual, or the default gains) run in lockstep on the same

@@ -21,10 +21,11 @@ The signals are recorded by :class:`SubstepSignals`, a substep listener of the
 crane, exactly as :mod:`crane_gym.recording` records an episode: the true state at
 each substep's start, the cart force applied over it and the controller's ``xi``
 right after it computed that substep's input. So an episode's return under a preset
-equals ``-(T * measured + H * stop)``, with ``measured`` the preset's measured terms
-and ``stop`` its stop terms and the peak force on the 1 kHz record of the episode (``T``
-its duration, ``H`` the horizon ``episode_duration``, :func:`episode_return`); for an
-episode that runs to its horizon that is ``-H * costs.episode_cost(preset, record)``.
+equals ``-(T * measured + H * (stop + peak))``, with ``measured`` the preset's measured
+terms, ``stop`` its stop terms and ``peak`` its peak-force term on the 1 kHz record of
+the episode (``T`` its duration, ``H`` the horizon ``episode_duration``,
+:func:`episode_return`); for an episode that runs to its horizon that is
+``-H * costs.episode_cost(preset, record)``.
 The peak is charged as it grows: a step that raises the episode's peak ``|F|`` from
 ``p`` to ``p'`` pays ``H * w / scale * (p' - p)``, so the charges of an episode add up
 to its peak and a step pays for the peak it makes.
@@ -52,8 +53,9 @@ __all__ = [
 #: The named rewards (``"tracking"`` is the crane's own; the others are cost presets).
 REWARD_NAMES = ("tracking", "paper", "motion")
 #: Measured terms accrued substep by substep: the signal and its power (``mae_*``: 1,
-#: ``mse_*``: 2). ``force_variation_rate`` accrues ``|F_k - F_{k-1}|``; the stop terms
-#: ``terminated`` and ``unfinished`` are charged when the episode terminates.
+#: ``mse_*``: 2). ``force_variation_rate`` accrues ``|F_k - F_{k-1}|``; ``peak_force`` the
+#: rise of the episode's peak ``|F|`` in each step; the stop terms ``terminated`` and
+#: ``unfinished`` are charged when the episode terminates.
 _SIGNALS = {"position": "position_error", "hook": "hook", "payload": "payload"}
 ACCRUED_TERMS = (
     *(
@@ -85,12 +87,13 @@ class StepSignals(NamedTuple):
     reaching: np.ndarray  # (N, K) its reaching-law value v (0 without one)
     active: np.ndarray  # (N, K) bool
     previous_force: np.ndarray  # (N,) force of the substep before the step (NaN at a start)
-    peak_before: np.ndarray  # (N,) the episode's peak |F| before the step (0 at a start)
     target: np.ndarray  # (N,) the task's target position [m]
     terminated: np.ndarray  # (N,) bool: a constraint ended the episode in this step
     samples: np.ndarray  # (N,) substeps the episode has run, this step's included
     dt: float  # substep [s]
     horizon: float  # episode_duration [s]
+    peak_before: np.ndarray  # (N,) the episode's peak |F| before the step (0 at a start)
+    peak_after: np.ndarray  # (N,) ... and after it
 
     @property
     def position_error(self) -> np.ndarray:
@@ -210,12 +213,13 @@ class SubstepSignals:
             self.reaching,
             self.active,
             self.step_previous_force,
-            self.step_peak_before,
             np.asarray(target, dtype=np.float64),
             np.asarray(terminated, dtype=bool),
             self.samples,
             self.dt,
             float(horizon),
+            self.step_peak_before,
+            self.peak_force,
         )
 
 
@@ -264,8 +268,7 @@ class PresetReward:
         if self._variation:
             total += self._variation * _force_variation(s)
         if self._peak:
-            step_peak = np.where(active, np.abs(s.force), 0.0).max(axis=1)
-            total += self._peak * s.horizon * np.maximum(step_peak - s.peak_before, 0.0)
+            total += self._peak * s.horizon * (s.peak_after - s.peak_before)
         if any(self._stop) and s.terminated.any():
             unfinished = np.clip(1.0 - s.samples * s.dt / s.horizon, 0.0, 1.0)
             stop = s.horizon * (self._stop[0] + self._stop[1] * unfinished)
