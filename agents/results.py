@@ -47,6 +47,7 @@ __all__ = [
     "MeanSummary",
     "SettlingSummary",
     "SuccessSummary",
+    "verdict_of",
 ]
 
 #: Episode cost columns: ``column -> crane_gym.costs`` preset (the envs' rewards are
@@ -361,7 +362,7 @@ class BenchmarkResult:
                 untested.append(test(Comparison.key(scenario, policy, reference, metric), a, b))
         adjusted = holm([c.p_value for c in untested])
         return [
-            replace(c, p_holm=p, verdict=_verdict(p, c.improvement, c.n))
+            replace(c, p_holm=p, verdict=verdict_of(p, c.improvement, c.n))
             for c, p in zip(untested, adjusted)
         ]
 
@@ -385,7 +386,7 @@ def _mcnemar(key: dict, a: np.ndarray, b: np.ndarray) -> Comparison:
     )  # fmt: skip
 
 
-def _verdict(p_holm: float, improvement: int, n: int) -> str:
+def verdict_of(p_holm: float, improvement: int, n: int) -> str:
     """``better``/``worse`` where the Holm-adjusted p is below ``ALPHA`` (given the pairs)."""
     if n < MIN_PAIRS:
         return TOO_FEW_PAIRS

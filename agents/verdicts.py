@@ -33,6 +33,7 @@ __all__ = [
     "off_distribution_fails",
     "off_distribution_rule",
     "off_distribution_verdicts",
+    "percent_text",
 ]
 
 #: The scenario's best fixed theta/gamma and best fixed gains (per-scenario policies).
@@ -76,7 +77,7 @@ class _Cell:
     def text(self, metric: str) -> str:
         """``position MAE -23 % [-25, -21] vs nsstc (significantly lower)``."""
         words = _WORDS.get(metric, metric)
-        change = _pct(self.relative(metric))
+        change = percent_text(self.relative(metric))
         return f"{words} {change} vs {self.reference} ({_significance(self.verdict(metric))})"
 
     @property
@@ -84,7 +85,8 @@ class _Cell:
         return self.result.ran(self.reference, self.scenario)
 
 
-def _pct(interval) -> str:
+def percent_text(interval) -> str:
+    """``-23 % [-25, -21]``: a relative difference with its interval (``n/a`` without one)."""
     if interval is None or interval.mean is None:
         return "n/a"
     if interval.low is None:

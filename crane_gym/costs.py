@@ -234,29 +234,32 @@ def _tracking() -> CostPreset:
 PAPER_STOP_PENALTY = 10.0
 
 
-def _paper() -> CostPreset:
-    weights = {k: 1.0 / len(PAPER_TERMS) for k in PAPER_TERMS}
+def _table3_preset(name: str, terms: tuple[str, ...], description: str) -> CostPreset:
+    """``terms`` equally weighted, each over its Table 3 scale, with the stop penalty."""
+    weights = {k: 1.0 / len(terms) for k in terms}
     return CostPreset(
-        "paper",
+        name,
         weights={**weights, **_stop_weights(PAPER_STOP_PENALTY)},
         scales={**PAPER_SCALES, **_STOP_SCALES},
-        description=(
-            "eqs. 48-49 as MAE (position error, both sways, force, xi) plus TV(F)/T, "
-            "each over its Table 3 NSSTC value on the paper cases, equally weighted"
-        ),
+        description=description,
+    )
+
+
+def _paper() -> CostPreset:
+    return _table3_preset(
+        "paper",
+        PAPER_TERMS,
+        "eqs. 48-49 as MAE (position error, both sways, force, xi) plus TV(F)/T, "
+        "each over its Table 3 NSSTC value on the paper cases, equally weighted",
     )
 
 
 def _motion() -> CostPreset:
-    weights = {k: 1.0 / len(MOTION_TERMS) for k in MOTION_TERMS}
-    return CostPreset(
+    return _table3_preset(
         "motion",
-        weights={**weights, **_stop_weights(PAPER_STOP_PENALTY)},
-        scales={**{k: PAPER_SCALES[k] for k in MOTION_TERMS}, **_STOP_SCALES},
-        description=(
-            "position error and payload sway as MAE, and the peak force, each over its "
-            "Table 3 NSSTC value on the paper cases, equally weighted"
-        ),
+        MOTION_TERMS,
+        "position error and payload sway as MAE, and the peak force, each over its "
+        "Table 3 NSSTC value on the paper cases, equally weighted",
     )
 
 

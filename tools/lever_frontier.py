@@ -30,9 +30,10 @@ import gymnasium as gym
 import numpy as np
 
 import crane_gym  # noqa: F401  (registers the ids)
+from agents.results import BETTER, WORSE, verdict_of
 from agents.scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
-from agents.stats import ALPHA, MIN_PAIRS, holm, paired_relative_difference, signed_rank_test
-from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS
+from agents.stats import holm, paired_relative_difference, signed_rank_test
+from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS, percent_text
 from crane_gym.metrics import episode_metrics
 from crane_gym.recording import run_batch
 
@@ -76,15 +77,15 @@ class ScheduleRunner:
         self.num_envs = num_envs
 
     def metrics(self, schedules: np.ndarray, seeds) -> dict[str, np.ndarray]:
-        """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1]; NaN rows run
-        NSSTC alone (blend 0). Returns each metric as a ``(num_envs,)`` array."""
+        """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1] (a row of zeros is
+        NSSTC alone). Returns each metric as a ``(num_envs,)`` array."""
         spec = self.env.tuning
         steps = [0]
 
         def predict(obs):
             t = steps[0] * CONTROL_PERIOD
             steps[0] += 1
-            blend = np.array([np.interp(t, KNOTS, row) for row in np.nan_to_num(schedules)])
+            blend = np.array([np.interp(t, KNOTS, row) for row in schedules])
             return spec.normalized({"surface_blend": blend}).astype(np.float32)
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
@@ -116,7 +117,7 @@ def search(scenario: str, s: Search) -> np.ndarray:
         for _ in range(s.iterations):
             noise = rng.standard_normal((s.population, len(KNOTS)))
             candidates = np.clip(mean + spread * noise, 0.0, 1.0)
-            rows = np.vstack([np.full((1, len(KNOTS)), np.nan), candidates])  # row 0: NSSTC
+            rows = np.vstack([np.zeros((1, len(KNOTS))), candidates])  # row 0: NSSTC
             values = runner.metrics(np.repeat(rows, n_seeds, axis=0), seeds)
             means = {m: v.reshape(-1, n_seeds).mean(axis=1) for m, v in values.items()}
             relative = {m: means[m][1:] / means[m][0] - 1.0 for m in METRICS}
@@ -136,7 +137,7 @@ def evaluate(scenario: str, schedule: np.ndarray, s: Search) -> dict[str, dict]:
     seeds = BENCHMARK_SEED_START + np.arange(s.eval_seeds)
     runner = ScheduleRunner(scenario, 2 * s.eval_seeds)
     try:
-        nsstc = np.full((s.eval_seeds, len(KNOTS)), np.nan)
+        nsstc = np.zeros((s.eval_seeds, len(KNOTS)))
         rows = np.vstack([nsstc, np.tile(schedule, (s.eval_seeds, 1))])
         values = runner.metrics(rows, np.concatenate([seeds, seeds]))
     finally:
@@ -151,23 +152,11 @@ def evaluate(scenario: str, schedule: np.ndarray, s: Search) -> dict[str, dict]:
     return out
 
 
-def _percent(interval) -> str:
-    if interval is None:
-        return "-"
-    text = f"{100 * interval.mean:+.3g} %"
-    if interval.low is not None:
-        text += f" [{100 * interval.low:+.3g}, {100 * interval.high:+.3g}]"
-    return text
-
-
-def _significant(cell: dict, p: float) -> int:
-    """-1: significantly lower, +1: significantly higher, 0: neither (the benchmark's
-    rule: Holm-adjusted p below ALPHA with MIN_PAIRS pairs, the direction from the
-    rank-biserial correlation)."""
+def _verdict(cell: dict, p: float) -> str:
+    """The benchmark's verdict (:func:`agents.results.verdict_of`) of one paired test."""
     test = cell["test"]
-    if p >= ALPHA or test.wins + test.ties + test.losses < MIN_PAIRS:
-        return 0
-    return -1 if test.rank_biserial < 0 else 1
+    pairs = test.wins + test.ties + test.losses
+    return verdict_of(p, int(-np.sign(test.rank_biserial)), pairs)
 
 
 def _meets(cells: dict, p: dict) -> bool:
@@ -177,8 +166,8 @@ def _meets(cells: dict, p: dict) -> bool:
     return (
         position is not None
         and position.mean <= -LEVER_POSITION_GAIN
-        and _significant(cells["mae_payload"], p["mae_payload"]) < 0
-        and _significant(cells["peak_force"], p["peak_force"]) <= 0
+        and _verdict(cells["mae_payload"], p["mae_payload"]) == BETTER
+        and _verdict(cells["peak_force"], p["peak_force"]) != WORSE
     )
 
 
@@ -225,7 +214,7 @@ def page(results: dict, schedules: dict, s: Search, seconds: float) -> str:
     for sc, cells in results.items():
         row = [sc]
         for m in METRICS:
-            row += [_percent(cells[m]["relative"]), f"{p[sc][m]:.2g}"]
+            row += [percent_text(cells[m]["relative"]), f"{p[sc][m]:.2g}"]
         row.append("yes" if _meets(cells, p[sc]) else "no")
         lines.append("| " + " | ".join(row) + " |")
     lines += [
