@@ -38,64 +38,95 @@ def _xi_from_info(info: dict) -> float | None:
 
 
 def evaluate_on_seeds(model, venv: VecEnv, seeds: Sequence[int], deterministic: bool = True):
-    """Run one episode per seed on a single-env VecEnv.
+    """Run one episode per seed, ``venv.num_envs`` episodes at a time.
 
-    Returns ``(returns, lengths, metric_rows)``; the metrics are computed by
-    :func:`crane_gym.metrics.episode_metrics` on the env-step grid (state before
-    each step, force applied during it).
+    Instance ``i`` of a batch runs seed ``first + i`` (``VecEnv.seed``), so with more
+    than one env the seeds of a batch must be consecutive; the instances left over in
+    the last batch run and are discarded. Returns ``(returns, lengths, metric_rows)`` in
+    the order of ``seeds``; the metrics are computed by
+    :func:`crane_gym.metrics.episode_metrics` on the env-step grid (state before each
+    step, force applied during it). A batch on the native vector env gives what one
+    env gives seed by seed (``tests/test_agents.py``), at a fraction of the time.
     """
-    if venv.num_envs != 1:
-        raise ValueError(f"evaluation needs a VecEnv with one env, got {venv.num_envs}")
-    base = venv.unwrapped
+    seeds = [int(s) for s in seeds]
+    n = venv.num_envs
     returns, lengths, rows = [], [], []
-    for seed in seeds:
-        venv.seed(int(seed))
-        obs = venv.reset()
-        info = base.reset_infos[0]
-        states, times, forces, xis = [info["state"]], [info["time"]], [], []
-        xi0 = _xi_from_info(info)
-        if xi0 is not None:
-            xis.append(xi0)
-        total, steps, state, done, terminated = 0.0, 0, None, False, False
-        episode_start = np.ones(1, dtype=bool)
-        while not done:
-            action, state = model.predict(
-                obs, state=state, episode_start=episode_start, deterministic=deterministic
-            )
-            obs, reward, dones, infos = venv.step(action)
-            episode_start = dones
-            info, done = infos[0], bool(dones[0])
-            total += float(reward[0])
-            steps += 1
-            forces.append(info["force"])
-            if done:
-                terminated = not info.get("TimeLimit.truncated", False)
-            else:
-                states.append(info["state"])
-                times.append(info["time"])
-                xi = _xi_from_info(info)
-                if xi is not None:
-                    xis.append(xi)
-        xi_arr = np.asarray(xis) if len(xis) == len(times) else None
-        traj = Trajectory(
-            np.asarray(times),
-            np.asarray(states),
-            np.asarray(forces),
-            float(info["target"]),
-            terminated=terminated,
-            xi=xi_arr,
-        )
-        returns.append(total)
-        lengths.append(steps)
-        rows.append(episode_metrics(traj))
+    for first in range(0, len(seeds), n):
+        batch = seeds[first : first + n]
+        if batch != list(range(batch[0], batch[0] + len(batch))):
+            raise ValueError(f"a batch of {n} eval episodes needs consecutive seeds, got {batch}")
+        for episode in _run_batch(model, venv, batch, deterministic):
+            returns.append(episode.total)
+            lengths.append(episode.steps)
+            rows.append(episode_metrics(episode.trajectory()))
     return returns, lengths, rows
+
+
+class _EpisodeRecord:
+    """One eval episode's return and env-step record, from its reset info on."""
+
+    def __init__(self, info: dict):
+        self.states, self.times, self.forces, self.xis = [info["state"]], [info["time"]], [], []
+        self._add_xi(info)
+        self.total, self.steps, self.terminated = 0.0, 0, False
+        self.target = float(info["target"])
+
+    def _add_xi(self, info: dict) -> None:
+        xi = _xi_from_info(info)
+        if xi is not None:
+            self.xis.append(xi)
+
+    def add(self, reward: float, info: dict, done: bool) -> None:
+        self.total += reward
+        self.steps += 1
+        self.forces.append(info["force"])
+        if done:
+            self.terminated = not info.get("TimeLimit.truncated", False)
+        else:
+            self.states.append(info["state"])
+            self.times.append(info["time"])
+            self._add_xi(info)
+
+    def trajectory(self) -> Trajectory:
+        xi = np.asarray(self.xis) if len(self.xis) == len(self.times) else None
+        return Trajectory(
+            np.asarray(self.times),
+            np.asarray(self.states),
+            np.asarray(self.forces),
+            self.target,
+            terminated=self.terminated,
+            xi=xi,
+        )
+
+
+def _run_batch(model, venv: VecEnv, seeds: list[int], deterministic: bool) -> list:
+    """Env ``i`` of ``venv`` runs one episode from ``seeds[i]`` (consecutive); the
+    envs beyond ``len(seeds)`` run along, unrecorded."""
+    venv.seed(seeds[0])
+    obs = venv.reset()
+    base = venv.unwrapped
+    episodes = [_EpisodeRecord(base.reset_infos[i]) for i in range(len(seeds))]
+    running = np.zeros(venv.num_envs, dtype=bool)
+    running[: len(seeds)] = True
+    state, episode_start = None, np.ones(venv.num_envs, dtype=bool)
+    while running.any():
+        action, state = model.predict(
+            obs, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+        obs, rewards, dones, infos = venv.step(action)
+        episode_start = dones
+        for i in np.flatnonzero(running):
+            episodes[i].add(float(rewards[i]), infos[i], bool(dones[i]))
+        running &= ~dones
+    return episodes
 
 
 class CraneEvalCallback(EvalCallback):
     """``EvalCallback`` on fixed held-out seeds that also logs the paper's metrics.
 
     Every ``eval_freq`` calls it runs one deterministic episode per seed in ``seeds``
-    (so every evaluation sees the same starts and disturbances), logs
+    (so every evaluation sees the same starts and disturbances; with ``eval_env``'s
+    ``num_envs`` at a time, see :func:`evaluate_on_seeds`), logs
     ``eval/mean_reward`` and ``eval/<metric>`` for :data:`LOGGED_METRICS`, appends to
     ``evaluations.npz`` and saves ``best_model.zip`` with its VecNormalize statistics
     (``best_model_vecnormalize.pkl``) when the mean reward improves.
@@ -141,7 +172,7 @@ class CraneEvalCallback(EvalCallback):
 
     def _sync_normalization(self) -> None:
         """Copy the training VecNormalize statistics to the eval env's (the two VecEnv
-        stacks may differ below it: native adapter for training, DummyVecEnv here)."""
+        stacks may differ below it, e.g. in their number of envs)."""
         train_norm = self.model.get_vec_normalize_env()
         if train_norm is None:
             return

@@ -25,6 +25,8 @@ __all__ = [
     "check_env_id",
     "find_vecnormalize",
     "make_single_env",
+    "EVAL_BATCH",
+    "make_eval_env",
     "make_vec_env",
     "native_vec_env_available",
     "parse_env_kwargs",
@@ -235,6 +237,23 @@ def find_vecnormalize(model_path: str | Path) -> Path | None:
             if found.is_file():
                 return found
     return None
+
+
+#: At most this many eval episodes run as one batch (more run in several).
+EVAL_BATCH = 64
+
+
+def make_eval_env(cfg, n_episodes: int, training_backend: str = "auto") -> VecEnv:
+    """The env a training run evaluates on: one instance per eval episode, up to
+    :data:`EVAL_BATCH` (on the native vector env they run as one batch), normalised as
+    ``cfg`` trains, frozen. A run that chose a Python backend (``dummy``, ``subproc``)
+    evaluates on ``dummy``."""
+    backend = "auto" if training_backend in ("auto", "native") else "dummy"
+    n = max(1, min(n_episodes, EVAL_BATCH))
+    env = make_vec_env(cfg.env_id, n, None, cfg.env_kwargs, cfg.env_wrappers, backend)
+    if cfg.normalize:
+        env = wrap_vecnormalize(env, cfg.normalize_kwargs, None, training=False)
+    return env
 
 
 def wrap_vecnormalize(venv: VecEnv, kwargs: dict, stats_path: Path | None, training: bool):

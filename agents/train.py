@@ -54,6 +54,7 @@ from .envs import (
     auto_backend,
     check_env_id,
     find_vecnormalize,
+    make_eval_env,
     make_vec_env,
     parse_env_kwargs,
     wrap_vecnormalize,
@@ -159,7 +160,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--eval-freq", type=int, default=50_000, help="env steps between evaluations; 0 disables"
     )
     p.add_argument(
-        "--eval-episodes", type=int, default=6, help="held-out eval seeds per evaluation"
+        "--eval-episodes",
+        type=int,
+        default=32,
+        help="held-out eval seeds per evaluation (one batch on a native vector env)",
     )
     p.add_argument(
         "--resume",
@@ -365,11 +369,7 @@ def _callbacks(cfg: TrainConfig, args, out: Path):
         )
     eval_cb = None
     if args.eval_freq > 0 and args.eval_episodes > 0:
-        eval_env = make_vec_env(
-            cfg.env_id, 1, None, cfg.env_kwargs, cfg.env_wrappers, backend="dummy"
-        )
-        if cfg.normalize:
-            eval_env = wrap_vecnormalize(eval_env, cfg.normalize_kwargs, None, training=False)
+        eval_env = make_eval_env(cfg, args.eval_episodes, args.vec_env)
         seeds = range(EVAL_SEED_START, EVAL_SEED_START + args.eval_episodes)
         eval_cb = CraneEvalCallback(
             eval_env,

@@ -7,6 +7,8 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from crane_gym.vector.dp_crane import instance_seeds
+
 from .scenarios import get_scenario, start_only
 
 __all__ = [
@@ -108,7 +110,9 @@ class RandomizedStartVector(gym.vector.VectorWrapper):
 
     Every reset (the adapter's autoresets pass ``options={"reset_mask": ...}``) draws a
     start for each instance being reset and passes them as ``options["initial_state"]``
-    (``(N, 6)``) and ``options["target"]`` (``(N,)``).
+    (``(N, 6)``) and ``options["target"]`` (``(N,)``). Each instance draws from its own
+    generator, reseeded by its own seed, so instance ``i`` seeded with ``s`` starts
+    where :class:`RandomizedStart` seeded with ``s`` does, episode after episode.
     """
 
     def __init__(
@@ -119,21 +123,23 @@ class RandomizedStartVector(gym.vector.VectorWrapper):
         targets: Sequence[float] | None = None,
     ):
         super().__init__(env)
-        self.mixture = _StartMixture(scenarios, weights, "RandomizedStartVector", targets)
+        self.mixtures = [
+            _StartMixture(scenarios, weights, "RandomizedStartVector", targets)
+            for _ in range(env.num_envs)
+        ]
 
     def reset(self, *, seed=None, options=None):
-        seeds = seed if isinstance(seed, (list, tuple)) else [seed]
-        given = [s for s in seeds if s is not None]
-        if given:
-            self.mixture.reseed(given)
+        n = self.num_envs
         options = dict(options or {})
+        mask = np.asarray(options.get("reset_mask", np.ones(n, dtype=bool)), dtype=bool)
+        for i, s in enumerate(instance_seeds(seed, n)):
+            if s is not None and mask[i]:  # as the env: a seed reseeds only a reset instance
+                self.mixtures[i].reseed([s])
         if "initial_state" not in options:
-            n = self.num_envs
-            mask = np.asarray(options.get("reset_mask", np.ones(n, dtype=bool)), dtype=bool)
             states = np.zeros((n, 6))
-            targets = np.full(n, self.mixture.scenarios[0].target)  # unmasked rows: ignored
+            targets = np.full(n, self.mixtures[0].scenarios[0].target)  # unmasked: ignored
             for i in np.flatnonzero(mask):
-                drawn = self.mixture.draw()
+                drawn = self.mixtures[i].draw()
                 states[i], targets[i] = drawn["initial_state"], drawn["target"]
             options.update(initial_state=states, target=targets)
         return self.env.reset(seed=seed, options=options)

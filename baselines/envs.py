@@ -52,7 +52,7 @@ def _controller(owner: str, baseline, controller_kwargs, config: CraneConfig, nu
 
 
 #: The keywords of the controller-loop envs themselves (the rest are the crane's).
-LOOP_KEYWORDS = ("reward", "baseline_subtracted", "observe_plant")
+LOOP_KEYWORDS = ("reward", "baseline_subtracted", "observe_plant", "observe_progress")
 RESIDUAL_KEYWORDS = (
     "residual", "max_offset", "max_offset_rate", "max_offset_acceleration", *LOOP_KEYWORDS,
 )  # fmt: skip

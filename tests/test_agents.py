@@ -201,6 +201,38 @@ def test_eval_seeds_are_fixed(tmp_path):
     assert first[0][0] != first[0][1], "different seeds, different episodes"
 
 
+class _ObservationPolicy:
+    """A deterministic policy that acts on what it observes (7 gains)."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.tanh(3.0 * obs[:, :7]), state
+
+
+def test_a_batched_evaluation_equals_the_one_env_evaluation_seed_by_seed():
+    from agents.callbacks import evaluate_on_seeds
+
+    kwargs = {
+        "episode_duration": 0.6, "control_period": 0.05, "scenario": "mismatch",
+        "reward": "motion", "baseline_subtracted": True, "observe_plant": True,
+        "observe_progress": True, "rail_limits": (-0.01, 1.55),  # seed 7 ends early
+    }  # fmt: skip
+    wrappers = [("agents.wrappers.RandomizedStart", {"targets": [0.5, 1.5]})]
+    one = make_vec_env("DPCraneGainSchedule-v0", 1, None, kwargs, wrappers, backend="dummy")
+    batch = make_vec_env("DPCraneGainSchedule-v0", 2, None, kwargs, wrappers, backend="native")
+    seeds = [7, 8, 9]  # two batches, the second with an instance left over
+    want = evaluate_on_seeds(_ObservationPolicy(), one, seeds)
+    got = evaluate_on_seeds(_ObservationPolicy(), batch, seeds)
+    np.testing.assert_allclose(got[0], want[0], rtol=1e-9, atol=1e-12)
+    assert got[1] == want[1] == [3, 12, 12]  # one instance stops while its batch runs on
+    for got_row, want_row in zip(got[2], want[2]):
+        assert got_row.keys() == want_row.keys()
+        for key in want_row:
+            np.testing.assert_allclose(got_row[key], want_row[key], rtol=1e-9, atol=1e-12)
+    assert len(set(want[0])) == 3, "different seeds, different episodes"
+    with pytest.raises(ValueError, match="consecutive seeds"):
+        evaluate_on_seeds(_ObservationPolicy(), batch, [7, 9])
+
+
 def test_resume_from_checkpoint_continues_counts_and_stats(tmp_path):
     out = _train(tmp_path, "ppo", "DPCrane-v0", timesteps=128, extra=["--checkpoint-freq", "64"])
     ckpt = out / "checkpoints" / "rl_model_64_steps.zip"
@@ -309,6 +341,33 @@ def test_randomized_start_vector_draws_for_the_reset_rows():
     np.testing.assert_array_equal(info["state"][1], [1.5, 0.4, 0.1, 0.0, 0.1, 0.1])
     _, *_, info = venv.step(np.zeros((3, 1), dtype=np.float32))
     assert info["time"][1] < info["time"][0] == info["time"][2], "only instance 1 restarted"
+
+
+def test_randomized_start_vector_draws_what_the_scalar_wrapper_draws_seed_by_seed():
+    from agents.wrappers import RandomizedStartVector
+
+    targets = (0.5, 1.5)
+    venv = RandomizedStartVector(
+        gym.make_vec("DPCrane-v0", num_envs=3, vectorization_mode="vector_entry_point"),
+        targets=targets,
+    )
+    scalars = [RandomizedStart(gym.make("DPCrane-v0"), targets=targets) for _ in range(3)]
+    _, info = venv.reset(seed=[4, 5, 6])
+    _, again = venv.reset(options={"reset_mask": np.ones(3, dtype=bool)})  # unseeded
+    for i, env in enumerate(scalars):
+        for vector_info, kwargs in ((info, {"seed": 4 + i}), (again, {})):
+            scalar_info = env.reset(**kwargs)[1]
+            np.testing.assert_array_equal(vector_info["state"][i], scalar_info["state"])
+            assert vector_info["target"][i] == scalar_info["target"]
+    assert len(set(info["target"])) == 3
+    # A seed reseeds only the instances being reset: 0 and 2 draw on from their streams.
+    venv.reset(seed=[9, 9, 9], options={"reset_mask": np.array([False, True, False])})
+    _, later = venv.reset(options={"reset_mask": np.ones(3, dtype=bool)})
+    scalars[1].reset(seed=9)
+    for i, env in enumerate(scalars):
+        assert later["target"][i] == env.reset()[1]["target"]
+    _, by_int = venv.reset(seed=4)  # one int: instance i gets 4 + i
+    np.testing.assert_array_equal(by_int["target"], info["target"])
 
 
 def test_force_budget_penalises_only_force_beyond_the_budget():

@@ -20,6 +20,7 @@ from crane_gym.envs.features import (
     DEFAULT_RANGES,
     SAFE_LIMITS,
     SAFE_RANGES,
+    TIME_SCALE,
     TuningSpec,
 )
 from crane_gym.envs.step_signals import PresetReward, StepSignals, episode_return
@@ -428,6 +429,38 @@ def test_observe_plant_is_off_by_default_so_the_shipped_observations_stay_valid(
     assert gym.make("DPCraneResidual-v0").observation_space.shape == (11,)
     assert gym.make("DPCraneTuning-v0").observation_space.shape == (13,)
     assert gym.make("DPCraneTuning-v0", observe_plant=True).observation_space.shape == (16,)
+    assert gym.make("DPCraneTuning-v0", observe_progress=True).observation_space.shape == (15,)
+
+
+def test_the_progress_columns_are_the_elapsed_time_and_each_episodes_own_peak_force():
+    env = gym.make(
+        "DPCraneGainSchedule-v0", scenario="paper-zero", control_period=0.05,
+        observe_plant=True, observe_progress=True,
+    ).unwrapped  # fmt: skip
+    assert env.observation_names[-2:] == ("elapsed_time", "peak_force_fraction")
+    forces = []
+    env.add_substep_listener(lambda s, u, t, d: forces.append(abs(u)))
+    peaks = []
+    # Episode 2 is far gentler than episode 1, so a peak carried over would show.
+    for blend in (1.0, 0.0):
+        obs, _ = env.reset(seed=0)
+        np.testing.assert_array_equal(obs[-2:], 0.0)
+        forces.clear()
+        action = env.default_action.copy()
+        action[env.tuning.names.index("surface_blend")] = 2.0 * blend - 1.0
+        for k in range(1, 31):
+            obs, *_ = env.step(action)
+            assert obs[-2] == pytest.approx(k * 0.05 / TIME_SCALE, rel=1e-6)
+            assert obs[-1] == pytest.approx(max(forces) / 250.0, rel=1e-6)
+        peaks.append(obs[-1])
+    assert peaks[0] > 1.5 * peaks[1]
+
+
+def test_progress_bounds_and_validation():
+    with pytest.raises(ValueError, match="observe_progress"):
+        gym.make("DPCraneTuning-v0", observe_progress="yes")
+    env = gym.make("DPCraneResidual-v0", observe_progress=True)
+    assert env.observation_space.high[-2:].tolist() == [10.0, 2.0]
 
 
 # The lever table in the docstring --------------------------------------------------------

@@ -545,13 +545,13 @@ def test_native_vector_levers_equal_scalar_envs(case):
 
 
 def test_native_vector_gain_schedule_env_equals_scalar_envs_on_the_motion_reward():
-    """The peak-force term accrues per instance across terminations and autoresets,
-    with the baseline twin subtracted, on the plant draws and the control period the
-    shipped lever agent trains with."""
+    """The peak-force term and the progress columns accrue per instance across
+    terminations and autoresets, with the baseline twin subtracted, on the plant draws,
+    the observation and the control period the shipped lever agent trains with."""
     kwargs = {**TERMINATING, **ENDING["DPCraneGainSchedule-v0"], "control_period": 0.05}
     scalar, vector = scalar_and_vector(
         "DPCraneGainSchedule-v0", reward="motion", baseline_subtracted=True,
-        observe_plant=True, scenario="mismatch", **kwargs,
+        observe_plant=True, observe_progress=True, scenario="mismatch", **kwargs,
     )  # fmt: skip
     _, (terminations, truncations) = run_pair(scalar, vector, 120, uniform)
     assert terminations >= 1 and truncations >= 2

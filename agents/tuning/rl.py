@@ -30,7 +30,13 @@ import yaml
 from ..atomic import atomic_write_text
 from ..callbacks import CraneEvalCallback
 from ..config import ALGOS, check_algo_keys, load_train_config, resolve_class
-from ..envs import check_env_id, make_vec_env, parse_env_kwargs, wrap_vecnormalize
+from ..envs import (
+    check_env_id,
+    make_eval_env,
+    make_vec_env,
+    parse_env_kwargs,
+    wrap_vecnormalize,
+)
 from ..scenarios import TUNE_SEED_START
 from .outputs import write_plots, write_trials
 
@@ -170,10 +176,7 @@ class RLTrials:
         return venv
 
     def _eval_env(self, cfg):
-        env = make_vec_env(cfg.env_id, 1, None, cfg.env_kwargs, cfg.env_wrappers, backend="dummy")
-        if cfg.normalize:
-            env = wrap_vecnormalize(env, cfg.normalize_kwargs, None, training=False)
-        return env
+        return make_eval_env(cfg, len(self.seeds), self.args.vec_env)
 
     def entry(self, values: Mapping):
         """The base entry with ``values`` applied (a fresh :class:`TrainConfig`)."""

@@ -6,7 +6,8 @@
   controller's gains online (theta and gamma of NSSTC by default).
 
 Both take ``reward=`` (:mod:`crane_gym.envs.step_signals`), ``baseline_subtracted=``
-(a twin env running the baseline alone on the same draws) and ``observe_plant=``.
+(a twin env running the baseline alone on the same draws), ``observe_plant=`` and
+``observe_progress=``.
 
 Both compose a :class:`~crane_gym.envs.dp_crane.DPCraneEnv` and any controller that
 follows :class:`~crane_gym.protocols.Controller`; the registered ids build the
@@ -31,12 +32,14 @@ from .dp_crane import DPCraneEnv
 from .features import (
     INTERNAL_NAMES,
     PLANT_NAMES,
+    PROGRESS_NAMES,
     ResidualChannel,
     TuningSpec,
     checked_flag,
     internal_features,
     loop_observation_high,
     plant_features,
+    progress_features,
     unchanged_force,
 )
 from .step_signals import SubstepSignals, checked_rewards, resolve_reward
@@ -113,20 +116,47 @@ def controller_info(controller, baseline, applied) -> dict[str, Any]:
 
 class LoopOptions:
     """What the scalar and the vector controller-loop envs configure alike: the
-    reward, the baseline twin and the plant observation (documented in the envs)."""
+    reward, the baseline twin and the plant and progress observations (documented in
+    the envs)."""
 
-    def _configure_loop(self, reward, baseline_subtracted, observe_plant, extra_names):
+    def _configure_loop(
+        self, reward, baseline_subtracted, observe_plant, extra_names, observe_progress=False
+    ):
         """Validate and keep the options; the observation columns after the internals."""
         self.reward = reward
         self._reward_fn = resolve_reward(reward)
         self.baseline_subtracted = checked_flag("baseline_subtracted", baseline_subtracted)
         self.observe_plant = checked_flag("observe_plant", observe_plant)
-        self.extra_names = (*extra_names, *(PLANT_NAMES if self.observe_plant else ()))
+        self.observe_progress = checked_flag("observe_progress", observe_progress)
+        self.extra_names = (
+            *extra_names,
+            *(PLANT_NAMES if self.observe_plant else ()),
+            *(PROGRESS_NAMES if self.observe_progress else ()),
+        )
         self._twin = None
+
+    def _observation_high(self, crane_high, extra_count: int) -> np.ndarray:
+        return loop_observation_high(
+            crane_high, extra_count, self.observe_plant, self.observe_progress
+        )
 
     @property
     def _needs_signals(self) -> bool:
-        return self._reward_fn is not None or self.observe_plant
+        return self._reward_fn is not None or self.observe_plant or self.observe_progress
+
+    def _observed_signals(self, book, xi_end) -> list[np.ndarray]:
+        """The ``(N, k)`` plant and progress columns where observed (float32)."""
+        parts = []
+        if self.observe_plant:
+            plant = plant_features(
+                xi_end, self._signals.summary, self._velocity_change, self.controller,
+                book.force_scale,
+            )  # fmt: skip
+            parts.append(plant)
+        if self.observe_progress:
+            peak = self._signals.peak_force
+            parts.append(progress_features(book.time, peak, book.force_scale))
+        return [part.astype(np.float32) for part in parts]
 
     def _start_twin(self) -> None:
         """With ``baseline_subtracted``: a copy of this env, made before anything ran
@@ -147,7 +177,8 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
     rather than a ``gym.Wrapper`` because it replaces the crane's step by its own
     1 kHz loop; ``.env`` is the crane env and random numbers are the crane's.
 
-    ``reward``, ``baseline_subtracted`` and ``observe_plant`` are documented in the
+    ``reward``, ``baseline_subtracted``, ``observe_plant`` and ``observe_progress`` are
+    documented in the
     subclasses. Subclasses define the action space, the extra observation columns
     (``extra_names``) and ``step``, which calls :meth:`_run_step` with
     ``force_fn(baseline_force) -> applied force``, and end their ``__init__`` with
@@ -163,16 +194,17 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
         reward="tracking",
         baseline_subtracted: bool = False,
         observe_plant: bool = False,
+        observe_progress: bool = False,
     ):
         if not isinstance(env, DPCraneEnv):
             raise ValueError(f"env must be a DPCraneEnv, got {env!r}")
         self.env = env
         self.controller = check_controller(controller, env.dt, 1)
         self.metadata = dict(env.metadata)
-        self._configure_loop(reward, baseline_subtracted, observe_plant, extra_names)
-        high = loop_observation_high(
-            env.observation_space.high, len(extra_names), self.observe_plant
+        self._configure_loop(
+            reward, baseline_subtracted, observe_plant, extra_names, observe_progress
         )
+        high = self._observation_high(env.observation_space.high, len(extra_names))
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._last_baseline = np.zeros(1)
         self._last_applied = np.zeros(1)
@@ -321,16 +353,10 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
         ev = self.controller.evaluate(book.measured, reference, rate)
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [obs, extra[0].astype(np.float32), self._extra_observation()]
-        if self.observe_plant:
-            parts.append(self._plant_observation(ev.xi)[0].astype(np.float32))
+        signals = self._observed_signals(book, ev.xi)
+        parts += [part[0] for part in signals]
         out = np.concatenate(parts).astype(np.float32)
         return np.clip(out, self.observation_space.low, self.observation_space.high)
-
-    def _plant_observation(self, xi_end) -> np.ndarray:
-        return plant_features(
-            xi_end, self._signals.summary, self._velocity_change, self.controller,
-            self.env.book.force_scale,
-        )  # fmt: skip
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros(0, dtype=np.float32)
@@ -390,10 +416,12 @@ class DPCraneResidualEnv(ControllerLoopEnv):
 
     ## Observation Space
 
-    ``Box(-high, high, (11 + m,), float32)``: the crane's 8 observations, then the
+    ``Box(-high, high, (11 + m,), float32)``, ``m`` the columns after the internals:
+    the crane's 8 observations, then the
     controller's internals evaluated at the current state (before the next step),
-    then the channel's state (``"reference"`` only) and the plant columns
-    (``observe_plant=True`` only):
+    then the channel's state (``"reference"`` only), the plant columns
+    (``observe_plant=True`` only) and the progress columns (``observe_progress=True``
+    only):
 
     | Num | Observation                                        | high     | Unit |
     |-----|----------------------------------------------------|----------|------|
@@ -445,6 +473,7 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     | ``reward`` | ``"tracking"`` | see Rewards |
     | ``baseline_subtracted`` | ``False`` | reward minus the baseline's on the same draws |
     | ``observe_plant`` | ``False`` | append the plant columns |
+    | ``observe_progress`` | ``False`` | append the elapsed time and the peak force so far |
     | ``controller_kwargs`` | ``None`` | the controller's parameters, e.g. ``{"theta": 4}`` |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
@@ -458,9 +487,10 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     ## Version History
 
     * v0: initial release. Added since, without changing the default observation:
-      ``residual=``, ``reward=``, ``baseline_subtracted=``, ``observe_plant=``; the
-      rewards are accrued per second of simulated time (the crane's reward times
-      the control period), so returns compare across control periods.
+      ``residual=``, ``reward=``, ``baseline_subtracted=``, ``observe_plant=``,
+      ``observe_progress=``; the rewards are accrued per second of simulated time
+      (the crane's reward times the control period), so returns compare across
+      control periods.
     """
 
     def __init__(
@@ -476,6 +506,7 @@ class DPCraneResidualEnv(ControllerLoopEnv):
         reward="tracking",
         baseline_subtracted: bool = False,
         observe_plant: bool = False,
+        observe_progress: bool = False,
     ):
         if not isinstance(env, DPCraneEnv):
             raise ValueError(f"env must be a DPCraneEnv, got {env!r}")
@@ -491,6 +522,7 @@ class DPCraneResidualEnv(ControllerLoopEnv):
             reward=reward,
             baseline_subtracted=baseline_subtracted,
             observe_plant=observe_plant,
+            observe_progress=observe_progress,
         )
         self.channel = channel
         self.residual = residual
@@ -572,7 +604,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
 
     ## Observation Space
 
-    ``Box(-high, high, (11 + k + m,), float32)``:
+    ``Box(-high, high, (11 + k + m,), float32)``, ``k`` tunables and ``m`` the plant
+    and progress columns where observed:
 
     | Num | Observation                                          | high     | Unit |
     |-----|------------------------------------------------------|----------|------|
@@ -616,6 +649,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     | ``reward`` | ``"paper"`` | see Rewards |
     | ``baseline_subtracted`` | ``False`` | reward minus the default gains' on the same draws |
     | ``observe_plant`` | ``False`` | append the plant columns |
+    | ``observe_progress`` | ``False`` | append the elapsed time and the peak force so far |
     | ``controller_kwargs`` | ``None`` | overrides of the controller's parameters |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
@@ -636,7 +670,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     * v0: initial release. Added since, without changing the default observation:
       the ``surface_blend`` tunable, ``ranges="safe"``, ``reward=`` (default
       ``"paper"``; it was the crane's reward per step), ``baseline_subtracted=``,
-      ``observe_plant=``.
+      ``observe_plant=``, ``observe_progress=``.
     """
 
     def __init__(
@@ -649,6 +683,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
         reward="paper",
         baseline_subtracted: bool = False,
         observe_plant: bool = False,
+        observe_progress: bool = False,
     ):
         tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
         super().__init__(
@@ -658,6 +693,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
             reward=reward,
             baseline_subtracted=baseline_subtracted,
             observe_plant=observe_plant,
+            observe_progress=observe_progress,
         )
         self.tuning = tuning
         self.action_space = spaces.Box(-1.0, 1.0, (tuning.size,), dtype=np.float32)
@@ -687,20 +723,30 @@ class DPCraneTuningEnv(ControllerLoopEnv):
 #: The sections both docstrings share (``help()`` shows them in place).
 _SHARED_SECTIONS = {
     "<PLANT_COLUMNS>": """\
-| -3  | ``observe_plant``: uncertainty ``phi / (Gamma B0) / max_force`` | 10 | - |
-| -2  | ``observe_plant``: mean applied force ``/ max_force``  | 1        | -    |
-| -1  | ``observe_plant``: mean cart acceleration ``/ 5 m/s^2`` | 10      | -    |
+| p   | ``observe_plant``: uncertainty ``phi / (Gamma B0) / max_force`` | 10 | - |
+| p+1 | ``observe_plant``: mean applied force ``/ max_force``  | 1        | -    |
+| p+2 | ``observe_plant``: mean cart acceleration ``/ 5 m/s^2`` | 10      | -    |
+| q   | ``observe_progress``: elapsed time ``t / 10 s``       | 10       | -    |
+| q+1 | ``observe_progress``: peak applied ``abs(F)`` so far ``/ max_force`` | 2 | - |
+
+``p`` is the first column after the channel's (or the tunables'); ``q`` is ``p + 3``
+with ``observe_plant``, else ``p``.
 """,
     "<PLANT_NOTE>": """\
-``observe_plant=True`` appends the last three columns, from which the plant and the
+``observe_plant=True`` appends the three plant columns, from which the plant and the
 disturbance can be inferred; they describe the last step (zero right after a reset):
 the lumped uncertainty the integral surface saw, ``phi = (xi_end - xi_start) / T -
 mean(v)`` (on the surface ``xi' = v + phi``; ``v`` is the reaching-law value, ``T``
 the step's duration), as the equivalent cart force ``phi / (Gamma B0)`` over
 ``max_force`` (0 for a controller without a sliding surface); the mean applied cart
 force; the mean cart acceleration of the measured state, ``delta x' / T``
-(:func:`crane_gym.envs.features.plant_features`). The default ``False`` keeps the
-observations the shipped agents were trained on.
+(:func:`crane_gym.envs.features.plant_features`). ``observe_progress=True`` appends
+the two progress columns after them (both zero right after a reset;
+:func:`crane_gym.envs.features.progress_features`): the time in seconds rather than a
+fraction of the horizon, since the motion and the controller's ``exp(-gamma t)`` run
+on absolute time; and the peak force the ``"motion"`` reward charges as it grows,
+without which one step may or may not cost a peak. The defaults ``False`` keep the
+observations of a plain controller-loop env.
 """,
     "<REWARDS>": """\
 ``reward=`` selects the reward (:mod:`crane_gym.envs.step_signals`); each is accrued

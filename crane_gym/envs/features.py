@@ -11,7 +11,10 @@ Every function here works on ``(N, ...)`` arrays so the scalar envs in this pack
 * :class:`ResidualChannel` - what a residual action acts on: the force, the
   reference the controller tracks, or its reaching law;
 * :func:`plant_features` - the columns ``observe_plant=True`` appends, from which
-  the plant and the disturbance can be inferred.
+  the plant and the disturbance can be inferred;
+* :func:`progress_features` - the columns ``observe_progress=True`` appends: the
+  episode's elapsed time and its peak force so far, which a reward on the horizon
+  (the ``"motion"`` preset's peak) depends on.
 """
 
 from __future__ import annotations
@@ -30,9 +33,12 @@ __all__ = [
     "INTERNAL_NAMES",
     "PLANT_BOUNDS",
     "PLANT_NAMES",
+    "PROGRESS_BOUNDS",
+    "PROGRESS_NAMES",
     "RESIDUAL_MODES",
     "SAFE_LIMITS",
     "SAFE_RANGES",
+    "TIME_SCALE",
     "W_SCALE",
     "XI_SCALE",
     "ResidualChannel",
@@ -40,6 +46,7 @@ __all__ = [
     "internal_features",
     "loop_observation_high",
     "plant_features",
+    "progress_features",
     "checked_flag",
     "residual_force",
     "unchanged_force",
@@ -423,9 +430,40 @@ def plant_features(xi_end, summary, velocity_change, controller, force_scale) ->
     return np.minimum(np.maximum(out, -bounds), bounds)
 
 
-def loop_observation_high(crane_high, extra_count: int, observe_plant: bool) -> np.ndarray:
+# Progress observation ----------------------------------------------------------------
+#: The columns ``observe_progress=True`` appends.
+PROGRESS_NAMES = ("elapsed_time", "peak_force_fraction")
+#: The elapsed-time column is divided by this [s] (the default horizon). Seconds, not a
+#: fraction of the horizon: the motion and the controller's ``exp(-gamma t)`` run on
+#: absolute time, so a longer horizon does not stretch what the agent sees.
+TIME_SCALE = 10.0
+#: Symmetric bounds of those columns (values beyond are clipped): 100 s, and twice the
+#: force limit (in voltage mode the back-EMF term lets the force pass the limit).
+PROGRESS_BOUNDS = np.array([10.0, 2.0], dtype=np.float32)
+
+
+def progress_features(time, peak_force, force_scale) -> np.ndarray:
+    """``(N, 2)`` progress columns: the elapsed time over :data:`TIME_SCALE` and the
+    episode's peak applied ``|F|`` so far over ``force_scale`` (both 0 at a start).
+    With them a reward that charges the peak as it grows (``"motion"``) depends only
+    on what the agent observes: without them one step may or may not raise the peak."""
+    out = np.stack([np.asarray(time) / TIME_SCALE, np.asarray(peak_force) / force_scale], 1)
+    bounds = PROGRESS_BOUNDS.astype(np.float64)
+    return np.minimum(np.maximum(out, -bounds), bounds)
+
+
+def loop_observation_high(
+    crane_high, extra_count: int, observe_plant: bool, observe_progress: bool = False
+) -> np.ndarray:
     """The observation bounds of a controller-loop env: the crane's, the internals',
-    ``extra_count`` columns in ``[-1, 1]`` and the plant columns if observed."""
-    extra = np.ones(extra_count, dtype=np.float32)
-    plant = PLANT_BOUNDS if observe_plant else np.zeros(0, dtype=np.float32)
-    return np.concatenate([crane_high, INTERNAL_BOUNDS, extra, plant]).astype(np.float32)
+    ``extra_count`` columns in ``[-1, 1]``, then the plant and the progress columns
+    where observed."""
+    none = np.zeros(0, dtype=np.float32)
+    parts = [
+        crane_high,
+        INTERNAL_BOUNDS,
+        np.ones(extra_count, dtype=np.float32),
+        PLANT_BOUNDS if observe_plant else none,
+        PROGRESS_BOUNDS if observe_progress else none,
+    ]
+    return np.concatenate(parts).astype(np.float32)

@@ -28,8 +28,6 @@ from ..envs.features import (
     ResidualChannel,
     TuningSpec,
     internal_features,
-    loop_observation_high,
-    plant_features,
     unchanged_force,
 )
 from ..envs.step_signals import SubstepSignals, checked_rewards
@@ -46,8 +44,8 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
     Subclasses define the action space, the extra observation columns
     (``extra_names``, ``_extra_observation``) and ``step``, which calls
     :meth:`_run_step` with ``force_fn(baseline) -> applied``, and end their
-    ``__init__`` with :meth:`_start_twin`. ``reward``, ``baseline_subtracted`` and
-    ``observe_plant`` are those of the scalar envs.
+    ``__init__`` with :meth:`_start_twin`. ``reward``, ``baseline_subtracted``,
+    ``observe_plant`` and ``observe_progress`` are those of the scalar envs.
     """
 
     def __init__(
@@ -60,15 +58,16 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
         reward="tracking",
         baseline_subtracted: bool = False,
         observe_plant: bool = False,
+        observe_progress: bool = False,
         **env_kwargs: Any,
     ):
         super().__init__(num_envs, **env_kwargs)
         self.controller = check_controller(controller, self.dt, self.num_envs)
-        self._configure_loop(reward, baseline_subtracted, observe_plant, extra_names)
-        self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
-        high = loop_observation_high(
-            self.single_observation_space.high, len(extra_names), self.observe_plant
+        self._configure_loop(
+            reward, baseline_subtracted, observe_plant, extra_names, observe_progress
         )
+        self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
+        high = self._observation_high(self.single_observation_space.high, len(extra_names))
         self._set_spaces(spaces.Box(-high, high, dtype=np.float32))
         self._last_baseline = np.zeros(self.num_envs)
         self._last_applied = np.zeros(self.num_envs)
@@ -194,9 +193,7 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
             diverged = self._integrate(active, self._substep_input(unchanged_force), None)
         if self._signals is not None:
             self._signals.end()
-        reasons, terminated, truncated = self.book.outcome(
-            active, diverged, self.max_episode_steps
-        )
+        reasons, terminated, truncated = self.book.outcome(active, diverged, self.max_episode_steps)
         rewards = np.where(active, self._own_rewards(terminated), 0.0)
         self._twin_running &= ~(terminated | truncated)
         return rewards
@@ -233,17 +230,10 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
         self._pending_evaluation = (c, c.generation, book.version, ev)
         extra = internal_features(ev.xi, ev.w, ev.force, book.force_scale)
         parts = [crane_obs, extra.astype(np.float32), self._extra_observation()]
-        if self.observe_plant:
-            parts.append(self._plant_observation(ev.xi).astype(np.float32))
+        parts += self._observed_signals(book, ev.xi)
         out = np.concatenate(parts, axis=1).astype(np.float32)
         space = self.single_observation_space
         return np.minimum(np.maximum(out, space.low), space.high)  # np.clip, faster
-
-    def _plant_observation(self, xi_end) -> np.ndarray:
-        return plant_features(
-            xi_end, self._signals.summary, self._velocity_change, self.controller,
-            self.book.force_scale,
-        )  # fmt: skip
 
     def _extra_observation(self) -> np.ndarray:
         return np.zeros((self.num_envs, 0), dtype=np.float32)

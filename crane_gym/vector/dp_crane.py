@@ -64,7 +64,13 @@ from ..episodes import (
 from ..params import TABLE2, CraneParams
 from ..protocols import Capability, has_capability
 
-__all__ = ["DPCraneVectorEnv", "SubstepInput", "VectorInputFn", "make_dp_crane_vector"]
+__all__ = [
+    "DPCraneVectorEnv",
+    "SubstepInput",
+    "VectorInputFn",
+    "instance_seeds",
+    "make_dp_crane_vector",
+]
 
 #: ``input_fn(state (N, 6), t (N,)) -> (N,)`` physical inputs, called at every substep.
 VectorInputFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -82,6 +88,19 @@ def _read_only(view: np.ndarray) -> np.ndarray:
     """``view`` made read-only: an ``input_fn`` sees the integrator's own state."""
     view.flags.writeable = False
     return view
+
+
+def instance_seeds(seed, n: int) -> list[int | None]:
+    """Each of ``n`` instances' seed from a ``reset(seed=...)``: ``None`` for all, ``s + i``
+    for one int ``s``, or a sequence of ``n`` (ints or ``None``)."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed must be an int or a sequence of {n} seeds, got {len(seeds)}")
+    return seeds
 
 
 class DPCraneVectorEnv(SubstepListeners, VectorEnv):
@@ -257,15 +276,7 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
 
     # Seeding and reset ----------------------------------------------------
     def _seeds(self, seed) -> list[int | None]:
-        n = self.num_envs
-        if seed is None:
-            return [None] * n
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            return [int(seed) + i for i in range(n)]
-        seeds = list(seed)
-        if len(seeds) != n:
-            raise ValueError(f"seed must be an int or a sequence of {n} seeds, got {len(seeds)}")
-        return seeds
+        return instance_seeds(seed, self.num_envs)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         """Reset all instances, or those in ``options["reset_mask"]`` (bool, shape ``(N,)``).
