@@ -59,7 +59,9 @@ DPCraneResidual-v0: &sac_in_the_loop
 # between Table 3's and the designed one) on the "motion" reward: the cart error, the
 # payload sway and the episode's peak force, each over its Table 3 value. Its lever
 # asks for all three at once: a faster F alone swings the payload more and, blended
-# in while the error is large, raises the force peak.
+# in while the error is large, raises the force peak. It observes the elapsed time and
+# the episode's peak force so far (observe_progress), on which that reward's peak
+# charge depends.
 DPCraneGainSchedule-v0:
   <<: *sac_in_the_loop
   env_wrapper:
@@ -71,7 +73,8 @@ DPCraneGainSchedule-v0:
     reward: motion
     baseline_subtracted: true
     observe_plant: true
-  n_timesteps: !!float 2.8e5
+    observe_progress: true
+  n_timesteps: !!float 2e5  # what fits the 15-minute training limit on 2 cores
   gamma: 0.99
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the

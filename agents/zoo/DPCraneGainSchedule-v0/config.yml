@@ -6,16 +6,17 @@ env_kwargs:
   reward: motion
   baseline_subtracted: true
   observe_plant: true
+  observe_progress: true
 seed: 0
 status: complete
-total_timesteps: 280000
-train_seconds: 737.0
+total_timesteps: 200000
+train_seconds: 572.6
 vec_env: native
 command: python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --no-progress-bar
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneGainSchedule-v0]
 hyperparams:
   policy: MlpPolicy
-  n_timesteps: 280000
+  n_timesteps: 200000
   n_envs: 32
   normalize:
     norm_obs: true
@@ -27,6 +28,7 @@ hyperparams:
     reward: motion
     baseline_subtracted: true
     observe_plant: true
+    observe_progress: true
   env_wrapper:
   - agents.wrappers.RandomizedStart:
       targets:
@@ -49,18 +51,44 @@ eval_seeds:
 - 10003
 - 10004
 - 10005
+- 10006
+- 10007
+- 10008
+- 10009
+- 10010
+- 10011
+- 10012
+- 10013
+- 10014
+- 10015
+- 10016
+- 10017
+- 10018
+- 10019
+- 10020
+- 10021
+- 10022
+- 10023
+- 10024
+- 10025
+- 10026
+- 10027
+- 10028
+- 10029
+- 10030
+- 10031
 eval_metrics:
-  mae_position: 0.20166476080428777
-  mse_position: 0.1266018258325503
-  mae_hook: 0.013973963016091205
-  mse_hook: 0.0005132414170053787
-  mae_payload: 0.015791684168982762
-  mse_payload: 0.0006886274198713603
-  mae_force: 15.232056281474861
-  mse_force: 493.6097708315526
-  peak_force: 77.09060858162815
-  peak_payload: 0.09162392995853114
-  success: 0.3333333333333333
+  mae_position: 0.2191970828173077
+  mse_position: 0.12427462792188118
+  mae_hook: 0.013319377037320612
+  mse_hook: 0.0004516242384465776
+  mae_payload: 0.017693643895589178
+  mse_payload: 0.0007810594354602806
+  mae_force: 15.715614391706042
+  mse_force: 731.4570006735289
+  peak_force: 78.71151468983402
+  peak_payload: 0.08822796585387302
+  success: 0.375
 versions:
   python: 3.11.7
   crane_gym: 0.1.0

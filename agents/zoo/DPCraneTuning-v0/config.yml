@@ -10,7 +10,7 @@ env_kwargs:
 seed: 0
 status: complete
 total_timesteps: 120000
-train_seconds: 289.3
+train_seconds: 449.5
 vec_env: native
 command: python -m agents.train --algo sac --env DPCraneTuning-v0 --zoo --no-progress-bar
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneTuning-v0]
@@ -51,18 +51,44 @@ eval_seeds:
 - 10003
 - 10004
 - 10005
+- 10006
+- 10007
+- 10008
+- 10009
+- 10010
+- 10011
+- 10012
+- 10013
+- 10014
+- 10015
+- 10016
+- 10017
+- 10018
+- 10019
+- 10020
+- 10021
+- 10022
+- 10023
+- 10024
+- 10025
+- 10026
+- 10027
+- 10028
+- 10029
+- 10030
+- 10031
 eval_metrics:
-  mae_position: 0.25102028923523473
-  mse_position: 0.14406168182357013
-  mae_hook: 0.012165797967601304
-  mse_hook: 0.00042271284164152904
-  mae_payload: 0.016191964663315503
-  mse_payload: 0.0006512940069078203
-  mae_force: 16.44276211169119
-  mse_force: 589.0726744676732
-  peak_force: 92.86631183884042
-  peak_payload: 0.08800208998655307
-  success: 0.16666666666666666
+  mae_position: 0.24168849696893036
+  mse_position: 0.1320787097807391
+  mae_hook: 0.012489103138414122
+  mse_hook: 0.0004243376810971304
+  mae_payload: 0.019394006066980773
+  mse_payload: 0.0009908787338424937
+  mae_force: 21.098312008440995
+  mse_force: 1339.5746815842426
+  peak_force: 111.728512048504
+  peak_payload: 0.08795943900716449
+  success: 0.125
 versions:
   python: 3.11.7
   crane_gym: 0.1.0
