@@ -19,14 +19,14 @@ from .normalization import load_stats, npz_path, pickle_path
 from .wrappers import VECTOR_WRAPPERS
 
 __all__ = [
+    "EVAL_BATCH",
     "NATIVE_MIN_ENVS",
     "VEC_BACKENDS",
     "auto_backend",
     "check_env_id",
     "find_vecnormalize",
-    "make_single_env",
-    "EVAL_BATCH",
     "make_eval_env",
+    "make_single_env",
     "make_vec_env",
     "native_vec_env_available",
     "parse_env_kwargs",

@@ -178,11 +178,10 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
     1 kHz loop; ``.env`` is the crane env and random numbers are the crane's.
 
     ``reward``, ``baseline_subtracted``, ``observe_plant`` and ``observe_progress`` are
-    documented in the
-    subclasses. Subclasses define the action space, the extra observation columns
-    (``extra_names``) and ``step``, which calls :meth:`_run_step` with
-    ``force_fn(baseline_force) -> applied force``, and end their ``__init__`` with
-    :meth:`_start_twin`.
+    documented in the subclasses. Subclasses define the action space, the extra
+    observation columns (``extra_names``) and ``step``, which calls
+    :meth:`_run_step` with ``force_fn(baseline_force) -> applied force``, and end
+    their ``__init__`` with :meth:`_start_twin`.
     """
 
     def __init__(
@@ -417,11 +416,10 @@ class DPCraneResidualEnv(ControllerLoopEnv):
     ## Observation Space
 
     ``Box(-high, high, (11 + m,), float32)``, ``m`` the columns after the internals:
-    the crane's 8 observations, then the
-    controller's internals evaluated at the current state (before the next step),
-    then the channel's state (``"reference"`` only), the plant columns
-    (``observe_plant=True`` only) and the progress columns (``observe_progress=True``
-    only):
+    the crane's 8 observations, then the controller's internals evaluated at the
+    current state (before the next step), then the channel's state (``"reference"``
+    only), the plant columns (``observe_plant=True`` only) and the progress columns
+    (``observe_progress=True`` only):
 
     | Num | Observation                                        | high     | Unit |
     |-----|----------------------------------------------------|----------|------|
