@@ -26,6 +26,7 @@ import numpy as np
 from baselines.envs import make_residual_vector, make_tuning_vector
 from crane_gym import TABLE2
 from crane_gym.envs.features import SAFE_LIMITS
+from crane_gym.envs.step_signals import REWARD_NAMES
 from crane_gym.recording import run_batch
 from crane_gym.scenarios import PAPER_NONZERO_STATE, PAPER_ZERO_STATE
 
@@ -36,7 +37,7 @@ BEGIN = f"<!-- BEGIN LEVER TABLE: {COMMAND} (do not edit) -->"
 END = "<!-- END LEVER TABLE -->"
 #: The settings of the table: the corners of the default ranges and Table 3's point.
 SETTINGS = ((2.0, 1.0), (2.0, 100.0), (10.0, 1.0), (10.0, 100.0), (3.0, 50.0))
-REWARDS = ("tracking", "paper", "motion")
+REWARDS = REWARD_NAMES  # every named reward, in the order the envs list them
 SEED = 0
 #: The payload of the safety check [kg] (Table 2's is 4.5) and the corners it visits.
 HEAVY_PAYLOAD = 9.0

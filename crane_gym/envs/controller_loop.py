@@ -120,7 +120,7 @@ class LoopOptions:
     the envs)."""
 
     def _configure_loop(
-        self, reward, baseline_subtracted, observe_plant, extra_names, observe_progress=False
+        self, reward, baseline_subtracted, observe_plant, observe_progress, extra_names
     ):
         """Validate and keep the options; the observation columns after the internals."""
         self.reward = reward
@@ -201,7 +201,7 @@ class ControllerLoopEnv(LoopOptions, gym.Env):
         self.controller = check_controller(controller, env.dt, 1)
         self.metadata = dict(env.metadata)
         self._configure_loop(
-            reward, baseline_subtracted, observe_plant, extra_names, observe_progress
+            reward, baseline_subtracted, observe_plant, observe_progress, extra_names
         )
         high = self._observation_high(env.observation_space.high, len(extra_names))
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)

@@ -453,7 +453,7 @@ def progress_features(time, peak_force, force_scale) -> np.ndarray:
 
 
 def loop_observation_high(
-    crane_high, extra_count: int, observe_plant: bool, observe_progress: bool = False
+    crane_high, extra_count: int, observe_plant: bool, observe_progress: bool
 ) -> np.ndarray:
     """The observation bounds of a controller-loop env: the crane's, the internals',
     ``extra_count`` columns in ``[-1, 1]``, then the plant and the progress columns

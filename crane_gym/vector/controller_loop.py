@@ -64,7 +64,7 @@ class ControllerLoopVectorEnv(LoopOptions, DPCraneVectorEnv):
         super().__init__(num_envs, **env_kwargs)
         self.controller = check_controller(controller, self.dt, self.num_envs)
         self._configure_loop(
-            reward, baseline_subtracted, observe_plant, extra_names, observe_progress
+            reward, baseline_subtracted, observe_plant, observe_progress, extra_names
         )
         self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
         high = self._observation_high(self.single_observation_space.high, len(extra_names))

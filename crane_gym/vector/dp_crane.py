@@ -275,9 +275,6 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
         return self.actuator.force_from_input(self._actuator_params, u, v)
 
     # Seeding and reset ----------------------------------------------------
-    def _seeds(self, seed) -> list[int | None]:
-        return instance_seeds(seed, self.num_envs)
-
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         """Reset all instances, or those in ``options["reset_mask"]`` (bool, shape ``(N,)``).
 
@@ -287,7 +284,7 @@ class DPCraneVectorEnv(SubstepListeners, VectorEnv):
         """
         options = dict(options or {})
         mask = self._reset_mask(options.pop("reset_mask", None))
-        seeds = self._seeds(seed)
+        seeds = instance_seeds(seed, self.num_envs)
         targets, initial = self.book.check_reset_options(options, vector=True)
         if isinstance(seed, (int, np.integer)):
             self._np_random, self._np_random_seed = seeding.np_random(int(seed))
