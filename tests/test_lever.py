@@ -490,7 +490,7 @@ def test_a_zero_blend_schedule_is_nsstc_alone_and_a_late_blend_moves_the_cart_so
     )
     record, _ = run_batch(alone, [5], record_internals=())
     nsstc = episode_metrics(record.trajectory(0))
-    for name in lf.METRICS:  # NSSTC alone, through another env and channel
+    for name in lf.CRITERIA:  # NSSTC alone, through another env and channel
         assert m[name][0] == pytest.approx(nsstc[name], rel=1e-12)
     assert m["mae_position"][1] < 0.9 * m["mae_position"][0]
     assert m["peak_force"][1] == pytest.approx(m["peak_force"][0])  # the kick is Table 3's
@@ -509,3 +509,58 @@ def test_the_frontier_score_penalises_payload_and_peak_only_past_their_bounds():
     assert score[1] == pytest.approx(-0.2 + lf.PENALTY * lf.PAYLOAD_MARGIN)
     assert score[2] == pytest.approx(-0.2 + lf.PENALTY * 0.1)
     assert np.argmin(score) == 3
+
+
+def test_the_full_frontier_score_prices_the_motion_cost_and_misses_only_past_the_criteria():
+    from tools import lever_frontier as lf
+
+    gain = -(lf.LEVER_POSITION_GAIN + lf.POSITION_MARGIN)
+    rel = {
+        "mae_position": np.array([gain, gain + 0.05, gain, gain]),
+        "mae_payload": np.array([-0.05, -0.05, 0.0, -0.05]),
+        "peak_force": np.array([0.0, 0.0, 0.0, 0.1]),
+    }
+    motion = np.array([-0.03, -0.03, -0.03, -0.03])
+    score = lf._full_score(rel, motion)
+    assert score[0] == pytest.approx(-0.03)  # every criterion met: the motion cost alone
+    assert score[1] == pytest.approx(-0.03 + lf.PENALTY * 0.05)
+    assert score[2] == pytest.approx(-0.03 + lf.PENALTY * lf.PAYLOAD_MARGIN)
+    assert score[3] == pytest.approx(-0.03 + lf.PENALTY * 0.1)
+
+
+def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_gains():
+    """The full channel's cube maps onto the agent's ranges, and the yardstick row it is
+    scored against is ``nsstc-tuned-schedule`` as the benchmark runs it."""
+    from agents.benchmark import TUNED_DIR
+    from agents.policies import read_baseline_file
+    from crane_gym.metrics import episode_metrics
+    from tools import lever_frontier as lf
+
+    runner = lf.ScheduleRunner("paper-nonzero", 1)
+    try:
+        space = lf._Candidates("full", runner.table3)
+        gains, knots = space.split(np.vstack([np.zeros(15), np.ones(15)]))
+        spec = lf.agent_spec()
+        for j, g in enumerate(lf.GAINS):
+            k = spec.names.index(g)
+            assert (gains[0, j], gains[1, j]) == (spec.low[k], spec.high[k])
+        assert gains[1, 0] == 3.0  # theta stays inside the safe range
+        assert knots.tolist() == [[0.0] * len(lf.KNOTS), [1.0] * len(lf.KNOTS)]
+        tuned_gains, tuned_knots = lf.tuned_schedule("paper-nonzero")
+        m = runner.metrics(tuned_knots[None], [7], tuned_gains[None])
+    finally:
+        runner.close()
+    kwargs, _ = read_baseline_file(TUNED_DIR / "paper-nonzero" / "schedule" / "best.yml", "nsstc")
+    alone = _vector(
+        "DPCraneResidual-v0",
+        1,
+        scenario="paper-nonzero",
+        control_period=lf.CONTROL_PERIOD,
+        controller_kwargs=kwargs,
+    )
+    record, _ = run_batch(alone, [7], record_internals=())
+    tuned = episode_metrics(record.trajectory(0))
+    for name in lf.CRITERIA:
+        assert m[name][0] == pytest.approx(tuned[name], rel=1e-9)
+    motion = costs.episode_cost("motion", record.trajectory(0), lf.HORIZON)
+    assert m["cost_motion"][0] == pytest.approx(motion, rel=1e-9)

@@ -1,17 +1,25 @@
-"""What the F-schedule lever can reach without learning: ``python -m tools.lever_frontier``.
+"""What the gain-schedule lever can reach without learning: ``python -m tools.lever_frontier``.
 
 The gain-schedule agent's target (``agents.verdicts``) asks for a position MAE at
 least 20 % below Table 3's NSSTC, a lower payload MAE and no larger peak force, on
-``paper-zero``, ``paper-nonzero`` and ``mismatch``. Whether a failed target is the
-learner's shortfall or the channel's limit is a question about the channel, so this
-tool searches the channel directly: an open-loop schedule of ``surface_blend``
-(piecewise linear in time through :data:`KNOTS`, the other gains at Table 3's), one
-per scenario, by the cross-entropy method on search seeds (``TUNE_SEED_START``
-onward), scored by the position MAE with penalties for a payload MAE above
-``1 - PAYLOAD_MARGIN`` of NSSTC's or any peak force above NSSTC's (means over the
-search seeds). The best schedule this search finds is then run against NSSTC on the
-benchmark's held-out seeds, paired, and written to ``docs/LEVER_FRONTIER.md`` with its
-figure.
+``paper-zero``, ``paper-nonzero`` and ``mismatch``, and a motion cost below the best
+fixed gains' (``nsstc-tuned-schedule``). Whether a failed target is the learner's
+shortfall or the channel's limit is a question about the channel, so this tool
+searches the channel directly, per scenario, by the cross-entropy method on search
+seeds (``TUNE_SEED_START`` onward), in two forms:
+
+* ``blend``: an open-loop schedule of ``surface_blend`` (piecewise linear in time
+  through :data:`KNOTS`), the other gains at Table 3's; scored by the position MAE
+  with penalties for a payload MAE above ``1 - PAYLOAD_MARGIN`` of NSSTC's or any
+  peak force above NSSTC's (means over the search seeds);
+* ``full``: the agent's whole channel held open-loop: the six gains at searched
+  constants inside the agent's ranges (``ranges="safe"``) and the same
+  ``surface_blend`` schedule; scored by the motion cost over the best fixed gains',
+  with penalties for missing any of the three criteria against NSSTC.
+
+The best of each search is then run on the benchmark's held-out seeds, paired with
+NSSTC (and, for ``full``, with the best fixed gains), and written to
+``docs/LEVER_FRONTIER.md`` with its figure.
 
 What it shows is what one searched schedule reaches, not a bound: a search that finds
 no schedule meeting the criteria does not show that none exists; and a schedule tuned
@@ -30,23 +38,36 @@ import gymnasium as gym
 import numpy as np
 
 import crane_gym  # noqa: F401  (registers the ids)
+from agents.benchmark import TUNED_DIR
 from agents.results import BETTER, WORSE, verdict_of
 from agents.scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
 from agents.stats import holm, paired_relative_difference, signed_rank_test
+from agents.tuning.presets import load_preset
 from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS, percent_text
-from crane_gym.metrics import episode_metrics
+from baselines.nsstc import NSSTC
+from baselines.params import NSSTCParams
+from crane_gym.costs import cost_metrics, episode_cost
+from crane_gym.envs.features import TuningSpec
 from crane_gym.recording import run_batch
 
 COMMAND = "python -m tools.lever_frontier"
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "LEVER_FRONTIER.md"
 FIGURE = ROOT / "docs" / "figures" / "lever_frontier.png"
+ENV_ID = "DPCraneGainSchedule-v0"
 #: Times [s] of the schedule's knots; it holds the last value after the last knot.
 KNOTS = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
 CONTROL_PERIOD = 0.05
-METRICS = ("mae_position", "mae_payload", "peak_force")
+HORIZON = 10.0  # [s], every scenario here
+GAINS = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
+TUNABLES = (*GAINS, "surface_blend")
+CRITERIA = ("mae_position", "mae_payload", "peak_force")
+METRICS = (*CRITERIA, "cost_motion")
+CHANNELS = ("blend", "full")
 #: The search keeps the payload MAE this share below NSSTC's, to leave room on new seeds.
 PAYLOAD_MARGIN = 0.02
+#: ... and, for ``full``, the position MAE this share past the target's gain.
+POSITION_MARGIN = 0.02
 PENALTY = 3.0
 
 
@@ -55,100 +76,199 @@ class Search:
     population: int = 16
     elites: int = 4
     iterations: int = 20
+    full_population: int = 24  # the full channel searches 15 numbers, not 9
+    full_elites: int = 6
+    full_iterations: int = 30
     search_seeds: int = 4  # per candidate, paper cases
     mismatch_search_seeds: int = 8  # a plant per seed
     eval_seeds: int = 100
     seed: int = 0
 
+    def shape(self, channel: str) -> tuple[int, int, int]:
+        """``(population, elites, iterations)`` of a channel's search."""
+        if channel == "full":
+            return self.full_population, self.full_elites, self.full_iterations
+        return self.population, self.elites, self.iterations
+
+
+def agent_spec() -> TuningSpec:
+    """The agent's ranges (its env's ``ranges="safe"``): the full channel searches in them."""
+    return TuningSpec.build(NSSTC.TUNABLES, TUNABLES, "safe")
+
 
 class ScheduleRunner:
-    """Runs open-loop ``surface_blend`` schedules on a scenario, one episode per
-    (schedule, seed) pair, as one batch of the native vector env."""
+    """Runs open-loop schedules on a scenario, one episode per (schedule, seed) pair, as
+    one batch of the native vector env. A schedule is its six gains (constant) and its
+    ``surface_blend`` at each knot; the env's ranges are the defaults, wide enough for
+    Table 3, the agent's ranges and the best fixed gains alike."""
 
     def __init__(self, scenario: str, num_envs: int):
         self.env = gym.make_vec(
-            "DPCraneGainSchedule-v0",
+            ENV_ID,
             num_envs=num_envs,
             vectorization_mode="vector_entry_point",
             scenario=scenario,
             control_period=CONTROL_PERIOD,
-            tunables=["surface_blend"],
+            tunables=list(TUNABLES),
+            ranges=None,
         ).unwrapped
         self.num_envs = num_envs
+        self.table3 = np.array([self.env.default_gains[g] for g in GAINS])
 
-    def metrics(self, schedules: np.ndarray, seeds) -> dict[str, np.ndarray]:
-        """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1] (a row of zeros is
-        NSSTC alone). Returns each metric as a ``(num_envs,)`` array."""
+    def metrics(self, schedules: np.ndarray, seeds, gains=None) -> dict[str, np.ndarray]:
+        """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1]; ``gains``:
+        ``(num_envs, 6)`` values of :data:`GAINS` (default Table 3's; with a row of zero
+        blends that is NSSTC alone). Returns each of :data:`METRICS` as a ``(num_envs,)``
+        array."""
         spec = self.env.tuning
+        gains = np.tile(self.table3, (self.num_envs, 1)) if gains is None else gains
+        fixed = {g: gains[:, j] for j, g in enumerate(GAINS)}
         steps = [0]
 
         def predict(obs):
             t = steps[0] * CONTROL_PERIOD
             steps[0] += 1
             blend = np.array([np.interp(t, KNOTS, row) for row in schedules])
-            return spec.normalized({"surface_blend": blend}).astype(np.float32)
+            return spec.normalized({**fixed, "surface_blend": blend})
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
-        rows = [episode_metrics(record.trajectory(i)) for i in range(self.num_envs)]
+        rows = [cost_metrics(record.trajectory(i), HORIZON) for i in range(self.num_envs)]
+        for row in rows:
+            row["cost_motion"] = episode_cost("motion", row)
         return {m: np.array([r[m] for r in rows]) for m in METRICS}
 
     def close(self) -> None:
         self.env.close()
 
 
+def tuned_schedule(scenario: str) -> tuple[np.ndarray, np.ndarray]:
+    """The best fixed gains of ``scenario`` (``nsstc-tuned-schedule``) as a schedule:
+    ``(gains, knots)``, its blend constant."""
+    _, kwargs = load_preset(TUNED_DIR / scenario / "schedule" / "best.yml")
+    table3 = NSSTCParams()
+    gains = np.array([float(kwargs.get(g, getattr(table3, g))) for g in GAINS])
+    return gains, np.full(len(KNOTS), float(kwargs.get("surface_blend", table3.surface_blend)))
+
+
+def _references(runner: ScheduleRunner, scenario: str, channel: str) -> list[tuple]:
+    """What a channel's candidates are held against, as ``(gains, knots)``: NSSTC, and
+    for ``full`` also the best fixed gains."""
+    sets = [(runner.table3, np.zeros(len(KNOTS)))]
+    if channel == "full":
+        sets.append(tuned_schedule(scenario))
+    return sets
+
+
 def _score(relative: dict[str, np.ndarray]) -> np.ndarray:
-    """Lower is better: the position change, plus penalties for a payload not
+    """``blend``: lower is better: the position change, plus penalties for a payload not
     ``PAYLOAD_MARGIN`` below NSSTC's or a peak above it (shares of NSSTC's means)."""
     payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
     peak = np.maximum(relative["peak_force"], 0.0)
     return relative["mae_position"] + PENALTY * (payload + peak)
 
 
-def search(scenario: str, s: Search) -> np.ndarray:
-    """The best schedule the cross-entropy search finds on the search seeds."""
+def _full_score(relative: dict[str, np.ndarray], motion_over_tuned: np.ndarray) -> np.ndarray:
+    """``full``: the motion cost's change over the best fixed gains', plus penalties for
+    a position gain short of the target's (by ``POSITION_MARGIN``), a payload not
+    ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
+    gain = LEVER_POSITION_GAIN + POSITION_MARGIN
+    position = np.maximum(relative["mae_position"] + gain, 0.0)
+    payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
+    peak = np.maximum(relative["peak_force"], 0.0)
+    return motion_over_tuned + PENALTY * (position + payload + peak)
+
+
+class _Candidates:
+    """A channel's candidates as points of the unit cube: for ``full`` the six gains
+    (mapped onto the agent's ranges) then the knots; for ``blend`` the knots alone."""
+
+    def __init__(self, channel: str, table3: np.ndarray):
+        spec = agent_spec()
+        self.channel = channel
+        self.low = np.array([spec.low[spec.names.index(g)] for g in GAINS])
+        self.high = np.array([spec.high[spec.names.index(g)] for g in GAINS])
+        self.table3 = table3
+        knots = np.interp(KNOTS, (0.0, 1.0, 2.0, 6.0), (0.0, 0.3, 1.0, 1.0))
+        if channel == "full":
+            unit = (np.clip(table3, self.low, self.high) - self.low) / (self.high - self.low)
+            self.mean = np.concatenate([unit, knots])
+            self.spread = np.concatenate([np.full(len(GAINS), 0.25), np.full(len(KNOTS), 0.35)])
+        else:
+            self.mean, self.spread = knots, np.full(len(KNOTS), 0.35)
+
+    def split(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(gains, knots)`` of ``(n, dim)`` points."""
+        if self.channel != "full":
+            return np.tile(self.table3, (len(points), 1)), points
+        n = len(GAINS)
+        return self.low + points[:, :n] * (self.high - self.low), points[:, n:]
+
+
+def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray, np.ndarray]:
+    """The best ``(gains, knots)`` the cross-entropy search finds on the search seeds."""
+    population, n_elites, iterations = s.shape(channel)
     n_seeds = s.mismatch_search_seeds if scenario == "mismatch" else s.search_seeds
-    seeds = np.tile(TUNE_SEED_START + np.arange(n_seeds), s.population + 1)
-    runner = ScheduleRunner(scenario, (s.population + 1) * n_seeds)
+    n_refs = 2 if channel == "full" else 1
+    seeds = np.tile(TUNE_SEED_START + np.arange(n_seeds), population + n_refs)
+    runner = ScheduleRunner(scenario, (population + n_refs) * n_seeds)
+    space = _Candidates(channel, runner.table3)
+    references = _references(runner, scenario, channel)
     rng = np.random.default_rng(s.seed)
-    mean = np.interp(KNOTS, (0.0, 1.0, 2.0, 6.0), (0.0, 0.3, 1.0, 1.0))
-    spread = np.full(len(KNOTS), 0.35)
+    mean, spread = space.mean, space.spread
     best, best_score = mean, np.inf
     try:
-        for _ in range(s.iterations):
-            noise = rng.standard_normal((s.population, len(KNOTS)))
+        for _ in range(iterations):
+            noise = rng.standard_normal((population, mean.size))
             candidates = np.clip(mean + spread * noise, 0.0, 1.0)
-            rows = np.vstack([np.zeros((1, len(KNOTS))), candidates])  # row 0: NSSTC
-            values = runner.metrics(np.repeat(rows, n_seeds, axis=0), seeds)
+            gains, knots = space.split(candidates)
+            all_gains = np.vstack([*(g for g, _ in references), gains])
+            all_knots = np.vstack([*(k for _, k in references), knots])
+            values = runner.metrics(
+                np.repeat(all_knots, n_seeds, axis=0), seeds, np.repeat(all_gains, n_seeds, axis=0)
+            )
             means = {m: v.reshape(-1, n_seeds).mean(axis=1) for m, v in values.items()}
-            relative = {m: means[m][1:] / means[m][0] - 1.0 for m in METRICS}
-            score = _score(relative)
+            relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
+            if channel == "full":
+                motion = means["cost_motion"][n_refs:] / means["cost_motion"][1] - 1.0
+                score = _full_score(relative, motion)
+            else:
+                score = _score(relative)
             order = np.argsort(score)
             if score[order[0]] < best_score:
                 best, best_score = candidates[order[0]], score[order[0]]
-            elites = candidates[order[: s.elites]]
+            elites = candidates[order[:n_elites]]
             mean, spread = elites.mean(axis=0), np.maximum(elites.std(axis=0), 0.05)
     finally:
         runner.close()
-    return best
+    gains, knots = space.split(best[None])
+    return gains[0], knots[0]
 
 
-def evaluate(scenario: str, schedule: np.ndarray, s: Search) -> dict[str, dict]:
-    """The schedule and NSSTC on the held-out seeds, paired."""
-    seeds = BENCHMARK_SEED_START + np.arange(s.eval_seeds)
-    runner = ScheduleRunner(scenario, 2 * s.eval_seeds)
+def _paired(mine: np.ndarray, reference: np.ndarray, seed: int) -> dict:
+    return {
+        "relative": paired_relative_difference(mine, reference, seed=seed),
+        "test": signed_rank_test(mine, reference),
+    }
+
+
+def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, channel: str):
+    """The schedule against NSSTC (and, for ``full``, the best fixed gains) on the
+    held-out seeds, paired."""
+    n = s.eval_seeds
+    seeds = BENCHMARK_SEED_START + np.arange(n)
+    n_refs = 2 if channel == "full" else 1
+    runner = ScheduleRunner(scenario, (n_refs + 1) * n)
     try:
-        nsstc = np.zeros((s.eval_seeds, len(KNOTS)))
-        rows = np.vstack([nsstc, np.tile(schedule, (s.eval_seeds, 1))])
-        values = runner.metrics(rows, np.concatenate([seeds, seeds]))
+        sets = [*_references(runner, scenario, channel), found]
+        gains = np.vstack([np.tile(g, (n, 1)) for g, _ in sets])
+        knots = np.vstack([np.tile(k, (n, 1)) for _, k in sets])
+        values = runner.metrics(knots, np.tile(seeds, n_refs + 1), gains)
     finally:
         runner.close()
-    out = {}
-    for m in METRICS:
-        nsstc, mine = values[m][: s.eval_seeds], values[m][s.eval_seeds :]
-        out[m] = {
-            "relative": paired_relative_difference(mine, nsstc, seed=s.seed),
-            "test": signed_rank_test(mine, nsstc),
-        }
+    mine = {m: v[n_refs * n :] for m, v in values.items()}
+    out = {m: _paired(mine[m], values[m][:n], s.seed) for m in CRITERIA}
+    if channel == "full":
+        out["cost_motion"] = _paired(mine["cost_motion"], values["cost_motion"][n : 2 * n], s.seed)
     return out
 
 
@@ -160,91 +280,158 @@ def _verdict(cell: dict, p: float) -> str:
 
 
 def _meets(cells: dict, p: dict) -> bool:
-    """The target's criteria against NSSTC (``agents.verdicts``); the fourth, against
-    the best fixed gains on the motion cost, is the agent's alone."""
+    """The target's criteria against NSSTC (``agents.verdicts``), and with a motion-cost
+    cell (``full``) its fourth: significantly below the best fixed gains'."""
     position = cells["mae_position"]["relative"]
-    return (
+    ok = (
         position is not None
         and position.mean <= -LEVER_POSITION_GAIN
         and _verdict(cells["mae_payload"], p["mae_payload"]) == BETTER
         and _verdict(cells["peak_force"], p["peak_force"]) != WORSE
     )
+    if "cost_motion" in cells:
+        ok = ok and _verdict(cells["cost_motion"], p["cost_motion"]) == BETTER
+    return ok
 
 
-def page(results: dict, schedules: dict, s: Search, seconds: float) -> str:
-    family = [(sc, m) for sc in results for m in METRICS]
-    adjusted = holm([results[sc][m]["test"].p_value for sc, m in family])
-    p = {sc: {} for sc in results}
-    for (sc, m), value in zip(family, adjusted):
-        p[sc][m] = value
+def _adjusted(results: dict) -> dict:
+    """Holm-adjusted p of every test on the page, ``[channel][scenario][metric]``."""
+    family = [(ch, sc, m) for ch in results for sc in results[ch] for m in results[ch][sc]]
+    adjusted = holm([results[ch][sc][m]["test"].p_value for ch, sc, m in family])
+    p = {ch: {sc: {} for sc in results[ch]} for ch in results}
+    for (ch, sc, m), value in zip(family, adjusted):
+        p[ch][sc][m] = value
+    return p
+
+
+def _result_rows(results: dict, p: dict, metrics) -> list[str]:
+    rows = []
+    for sc, cells in results.items():
+        row = [sc]
+        for m in metrics:
+            row += [percent_text(cells[m]["relative"]), f"{p[sc][m]:.2g}"]
+        row.append("yes" if _meets(cells, p[sc]) else "no")
+        rows.append("| " + " | ".join(row) + " |")
+    return rows
+
+
+def _blend_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
+    population, elites, iterations = s.shape("blend")
     lines = [
-        "# What the F-schedule lever can reach",
+        "## The F schedule alone (`blend`)",
         "",
-        f"Generated by `{COMMAND}` in {seconds:.0f} s; do not edit by hand.",
-        "",
-        "The gain-schedule agent's target asks for a position MAE at least "
-        f"{LEVER_POSITION_GAIN:.0%} below Table 3's NSSTC, a significantly lower payload MAE "
-        "and a peak force not significantly larger. This page asks what its channel "
-        "reaches without learning: an open-loop schedule of `surface_blend` "
-        f"(piecewise linear through the knots {', '.join(f'{k:g}' for k in KNOTS)} s, "
-        "the other gains at Table 3's), searched per scenario by the cross-entropy "
-        f"method ({s.iterations} rounds of {s.population} schedules, {s.elites} elites) on "
-        f"search seeds from {TUNE_SEED_START} ({s.search_seeds} per schedule on the paper "
-        f"cases, {s.mismatch_search_seeds} on mismatch), scored by the position MAE with "
-        f"penalties for a payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak "
-        "above NSSTC's. The best schedule the search found is then run against NSSTC on "
-        f"the benchmark's {s.eval_seeds} held-out seeds (from {BENCHMARK_SEED_START}). "
-        "It shows what one searched schedule reaches, not a bound: a search that finds "
-        "none meeting the criteria does not show that none exists, a schedule tuned for "
-        "one scenario may do what one policy trained over many starts, targets and plants "
-        "does not, and an open-loop schedule cannot see the plant.",
-        "",
-        "Change against NSSTC (paired mean difference over NSSTC's mean, seeded bootstrap "
-        "95% interval; p: two-sided Wilcoxon signed-rank test, Holm-corrected over the "
-        f"{len(family)} tests of this table, a smaller family than the benchmark's). The last "
-        "column applies the target's criteria against NSSTC as `agents.verdicts` does "
-        f"(position at least {LEVER_POSITION_GAIN:.0%} lower; payload significantly lower; "
-        "peak not significantly higher); the target's fourth criterion, a motion cost "
-        "below the best fixed gains', is the agent's alone:",
+        "An open-loop schedule of `surface_blend` (piecewise linear through the knots "
+        f"{', '.join(f'{k:g}' for k in KNOTS)} s), the other gains at Table 3's, "
+        f"searched by the cross-entropy method ({iterations} rounds of {population} "
+        f"schedules, {elites} elites), scored by the position MAE with penalties for a "
+        f"payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak above NSSTC's. "
+        "The last column applies the target's criteria against NSSTC as `agents.verdicts` "
+        f"does (position at least {LEVER_POSITION_GAIN:.0%} lower; payload significantly "
+        "lower; peak not significantly higher):",
         "",
         "| scenario | position MAE | p | payload MAE | p | peak force | p "
         "| meets the criteria against NSSTC |",
         "|---|---|---|---|---|---|---|---|",
-    ]
-    for sc, cells in results.items():
-        row = [sc]
-        for m in METRICS:
-            row += [percent_text(cells[m]["relative"]), f"{p[sc][m]:.2g}"]
-        row.append("yes" if _meets(cells, p[sc]) else "no")
-        lines.append("| " + " | ".join(row) + " |")
-    lines += [
+        *_result_rows(results, p, CRITERIA),
         "",
         "The schedules found (`surface_blend` at each knot):",
         "",
         "| scenario | " + " | ".join(f"{k:g} s" for k in KNOTS) + " |",
         "|---|" + "---|" * len(KNOTS),
     ]
-    for sc, sched in schedules.items():
-        lines.append(f"| {sc} | " + " | ".join(f"{v:.2f}" for v in sched) + " |")
-    lines += ["", f"![schedules](figures/{FIGURE.name})", ""]
+    for sc, (_, knots) in found.items():
+        lines.append(f"| {sc} | " + " | ".join(f"{v:.2f}" for v in knots) + " |")
+    return lines
+
+
+def _full_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
+    population, elites, iterations = s.shape("full")
+    spec = agent_spec()
+    ranges = ", ".join(
+        f"{g} [{spec.low[spec.names.index(g)]:g}, {spec.high[spec.names.index(g)]:g}]"
+        for g in GAINS
+    )
+    lines = [
+        "## The whole channel open-loop (`full`)",
+        "",
+        "The six gains at searched constants inside the agent's ranges "
+        f"({ranges}) and the same `surface_blend` schedule, searched by the "
+        f"cross-entropy method ({iterations} rounds of {population} candidates, {elites} "
+        "elites), scored by the motion cost over the best fixed gains' "
+        "(`nsstc-tuned-schedule`, docs/TUNING_LEVER.md) with penalties for a position "
+        f"MAE short of {LEVER_POSITION_GAIN + POSITION_MARGIN:.0%} below NSSTC's, a "
+        f"payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak above NSSTC's. "
+        "The motion cost is against the best fixed gains, the other columns against "
+        "NSSTC; the last column applies all four of the target's criteria:",
+        "",
+        "| scenario | position MAE | p | payload MAE | p | peak force | p "
+        "| motion cost vs best fixed gains | p | meets the target |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *_result_rows(results, p, METRICS),
+        "",
+        "The schedules found (the gains, then `surface_blend` at each knot):",
+        "",
+        "| scenario | " + " | ".join(GAINS) + " | " + " | ".join(f"{k:g} s" for k in KNOTS) + " |",
+        "|---|" + "---|" * (len(GAINS) + len(KNOTS)),
+    ]
+    for sc, (gains, knots) in found.items():
+        cells = [f"{v:.3g}" for v in gains] + [f"{v:.2f}" for v in knots]
+        lines.append(f"| {sc} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def page(results: dict, found: dict, s: Search, seconds: float) -> str:
+    p = _adjusted(results)
+    tests = sum(len(p[ch][sc]) for ch in p for sc in p[ch])
+    lines = [
+        "# What the gain-schedule lever can reach",
+        "",
+        f"Generated by `{COMMAND}` in {seconds:.0f} s; do not edit by hand.",
+        "",
+        "The gain-schedule agent's target asks for a position MAE at least "
+        f"{LEVER_POSITION_GAIN:.0%} below Table 3's NSSTC, a significantly lower payload MAE, "
+        "a peak force not significantly larger, and a motion cost significantly below the "
+        "best fixed gains'. This page asks what its channel reaches without learning: "
+        "open-loop schedules searched per scenario on search seeds from "
+        f"{TUNE_SEED_START} ({s.search_seeds} per candidate on the paper cases, "
+        f"{s.mismatch_search_seeds} on mismatch), the best of each search then run on the "
+        f"benchmark's {s.eval_seeds} held-out seeds (from {BENCHMARK_SEED_START}). "
+        "It shows what one searched schedule reaches, not a bound: a search that finds "
+        "none meeting the criteria does not show that none exists, a schedule tuned for "
+        "one scenario may do what one policy trained over many starts, targets and plants "
+        "does not, and an open-loop schedule cannot see the plant.",
+        "",
+        "Each change is the paired mean difference over the reference's mean, with its "
+        "seeded bootstrap 95% interval; p: two-sided Wilcoxon signed-rank test, "
+        f"Holm-corrected over the {tests} tests of this page (a smaller family than the "
+        "benchmark's).",
+        "",
+    ]
+    if "blend" in results:
+        lines += [*_blend_section(results["blend"], found["blend"], p["blend"], s), ""]
+    if "full" in results:
+        lines += [*_full_section(results["full"], found["full"], p["full"], s), ""]
+    lines += [f"![schedules](figures/{FIGURE.name})", ""]
     return "\n".join(lines)
 
 
-def plot(schedules: dict) -> None:
+def plot(found: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t = np.linspace(0.0, 10.0, 401)
-    fig, ax = plt.subplots(figsize=(6, 3))
-    for sc, sched in schedules.items():
-        ax.plot(t, np.interp(t, KNOTS, sched), label=sc)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("surface_blend")
-    ax.set_ylim(-0.05, 1.05)
-    ax.legend()
-    ax.grid(alpha=0.3)
+    fig, axes = plt.subplots(1, len(found), figsize=(5 * len(found), 3), squeeze=False)
+    for ax, (channel, schedules) in zip(axes[0], found.items()):
+        for sc, (_, knots) in schedules.items():
+            ax.plot(t, np.interp(t, KNOTS, knots), label=sc)
+        ax.set_title(channel)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("surface_blend")
+        ax.set_ylim(-0.05, 1.05)
+        ax.legend()
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURE, dpi=120)
@@ -254,19 +441,30 @@ def plot(schedules: dict) -> None:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
     p.add_argument("--scenarios", nargs="+", default=list(LEVER_SCENARIOS))
-    p.add_argument("--iterations", type=int, default=Search.iterations)
+    p.add_argument("--channels", nargs="+", choices=CHANNELS, default=list(CHANNELS))
+    p.add_argument("--iterations", type=int, default=None, help="rounds of every search")
     p.add_argument("--eval-seeds", type=int, default=Search.eval_seeds)
     p.add_argument("--doc", type=Path, default=DOC)
     args = p.parse_args(argv)
-    s = Search(iterations=args.iterations, eval_seeds=args.eval_seeds)
+    rounds = (
+        {}
+        if args.iterations is None
+        else {"iterations": args.iterations, "full_iterations": args.iterations}
+    )
+    s = Search(eval_seeds=args.eval_seeds, **rounds)
     start = time.perf_counter()
-    schedules, results = {}, {}
-    for sc in args.scenarios:
-        schedules[sc] = search(sc, s)
-        results[sc] = evaluate(sc, schedules[sc], s)
-        print(f"{sc}: searched and evaluated ({time.perf_counter() - start:.0f} s)", flush=True)
-    args.doc.write_text(page(results, schedules, s, time.perf_counter() - start))
-    plot(schedules)
+    found = {ch: {} for ch in args.channels}
+    results = {ch: {} for ch in args.channels}
+    for ch in args.channels:
+        for sc in args.scenarios:
+            found[ch][sc] = search(sc, s, ch)
+            results[ch][sc] = evaluate(sc, found[ch][sc], s, ch)
+            print(
+                f"{ch} {sc}: searched and evaluated ({time.perf_counter() - start:.0f} s)",
+                flush=True,
+            )
+    args.doc.write_text(page(results, found, s, time.perf_counter() - start))
+    plot(found)
     print(f"wrote {args.doc} and {FIGURE}")
     return 0
 
