@@ -68,14 +68,23 @@ DPCraneGainSchedule-v0:
     - agents.wrappers.RandomizedStart:
         targets: [0.5, 1.5]
   env_kwargs:
-    control_period: 0.05
+    control_period: 0.25
     scenario: mismatch
     reward: motion
     baseline_subtracted: true
     observe_plant: true
     observe_progress: true
+  # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
+  # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and five times
+  # fewer decisions per episode leave more of the time limit to the gradient steps.
+  # 128 instances cost little more than 32 per step of the native vector env (its cost
+  # is mostly per-call overhead, docs/PERFORMANCE.md). gamma 0.95 keeps the 5 s horizon
+  # that 0.99 had at 50 ms. Evaluated every 10k steps (--eval-freq 10000).
+  n_envs: 128
+  gradient_steps: 32
+  buffer_size: 500000
   n_timesteps: !!float 2e5  # what fits the 15-minute training limit on 2 cores
-  gamma: 0.99
+  gamma: 0.95
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
 # ranges that stay safe on a plant the controller does not know.

@@ -1,7 +1,7 @@
 algo: sac
 env_id: DPCraneGainSchedule-v0
 env_kwargs:
-  control_period: 0.05
+  control_period: 0.25
   scenario: mismatch
   reward: motion
   baseline_subtracted: true
@@ -9,21 +9,22 @@ env_kwargs:
   observe_progress: true
 seed: 0
 status: complete
-total_timesteps: 200000
-train_seconds: 572.6
+total_timesteps: 200064
+train_seconds: 720.7
 vec_env: native
 command: python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --no-progress-bar
+  --eval-freq 10000
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneGainSchedule-v0]
 hyperparams:
   policy: MlpPolicy
   n_timesteps: 200000
-  n_envs: 32
+  n_envs: 128
   normalize:
     norm_obs: true
     norm_reward: false
-    gamma: 0.99
+    gamma: 0.95
   env_kwargs:
-    control_period: 0.05
+    control_period: 0.25
     scenario: mismatch
     reward: motion
     baseline_subtracted: true
@@ -35,13 +36,13 @@ hyperparams:
       - 0.5
       - 1.5
   learning_rate: 0.0003
-  buffer_size: 300000
+  buffer_size: 500000
   batch_size: 256
   learning_starts: 6400
-  gamma: 0.99
+  gamma: 0.95
   tau: 0.01
   train_freq: 1
-  gradient_steps: 8
+  gradient_steps: 32
   ent_coef: auto
   policy_kwargs: dict(net_arch=[64, 64])
 eval_seeds:
@@ -78,17 +79,17 @@ eval_seeds:
 - 10030
 - 10031
 eval_metrics:
-  mae_position: 0.2191970828173077
-  mse_position: 0.12427462792188118
-  mae_hook: 0.013319377037320612
-  mse_hook: 0.0004516242384465776
-  mae_payload: 0.017693643895589178
-  mse_payload: 0.0007810594354602806
-  mae_force: 15.715614391706042
-  mse_force: 731.4570006735289
-  peak_force: 78.71151468983402
-  peak_payload: 0.08822796585387302
-  success: 0.375
+  mae_position: 0.20878128746030178
+  mse_position: 0.12602588271434853
+  mae_hook: 0.0144644417449704
+  mse_hook: 0.0005525622697822236
+  mae_payload: 0.01693749538489507
+  mse_payload: 0.0007880527833995181
+  mae_force: 12.104786208641347
+  mse_force: 313.9087349893175
+  peak_force: 49.63028217165241
+  peak_payload: 0.0845679395283601
+  success: 0.4375
 versions:
   python: 3.11.7
   crane_gym: 0.1.0
