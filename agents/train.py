@@ -2,7 +2,7 @@
 
 Example (the shipped gain-schedule agent)::
 
-    python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo
+    python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --eval-freq 10000
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-zoo3 format, keyed by
 env id); command-line flags override them. A run writes to ``--output`` (default

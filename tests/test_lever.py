@@ -472,7 +472,7 @@ def test_the_docstring_lever_table_is_what_the_command_computes():
     )
 
 
-# The F-schedule frontier (tools/lever_frontier.py) -----------------------------------
+# The lever frontier (tools/lever_frontier.py) -----------------------------------------
 def test_a_zero_blend_schedule_is_nsstc_alone_and_a_late_blend_moves_the_cart_sooner():
     from crane_gym.metrics import episode_metrics
     from tools import lever_frontier as lf
@@ -516,16 +516,56 @@ def test_the_full_frontier_score_prices_the_motion_cost_and_misses_only_past_the
 
     gain = -(lf.LEVER_POSITION_GAIN + lf.POSITION_MARGIN)
     rel = {
-        "mae_position": np.array([gain, gain + 0.05, gain, gain]),
-        "mae_payload": np.array([-0.05, -0.05, 0.0, -0.05]),
-        "peak_force": np.array([0.0, 0.0, 0.0, 0.1]),
+        "mae_position": np.array([gain - 0.1, gain + 0.05, gain, gain, gain - 0.1]),
+        "mae_payload": np.array([-0.05, -0.05, 0.0, -0.05, -0.05]),
+        "peak_force": np.array([-0.2, 0.0, 0.0, 0.1, -0.2]),
     }
-    motion = np.array([-0.03, -0.03, -0.03, -0.03])
+    motion = np.array([-0.03, -0.03, -0.03, -0.03, -0.06])
     score = lf._full_score(rel, motion)
-    assert score[0] == pytest.approx(-0.03)  # every criterion met: the motion cost alone
+    # Beating a bound earns nothing: only the motion cost is left.
+    assert score[0] == pytest.approx(-0.03)
     assert score[1] == pytest.approx(-0.03 + lf.PENALTY * 0.05)
     assert score[2] == pytest.approx(-0.03 + lf.PENALTY * lf.PAYLOAD_MARGIN)
     assert score[3] == pytest.approx(-0.03 + lf.PENALTY * 0.1)
+    assert score[4] == pytest.approx(-0.06)
+    assert np.argmin(score) == 4
+
+
+def test_the_full_frontier_holds_criteria_to_nsstc_and_motion_to_the_tuned_gains(monkeypatch):
+    """Each row's metrics are its theta, so a swapped reference row shows in the result."""
+    from tools import lever_frontier as lf
+
+    class TaggedRunner:
+        def __init__(self, scenario, num_envs):
+            self.table3 = np.array([3.0, 50.0, 30.0, 30.0, 20.0, 5.0])
+
+        def metrics(self, schedules, seeds, gains):
+            return {m: gains[:, 0].copy() for m in lf.METRICS}
+
+        def close(self):
+            pass
+
+    tuned = (np.array([4.0, 50.0, 30.0, 30.0, 20.0, 5.0]), np.zeros(len(lf.KNOTS)))
+    monkeypatch.setattr(lf, "ScheduleRunner", TaggedRunner)
+    monkeypatch.setattr(lf, "tuned_schedule", lambda scenario: tuned)
+    found = (np.array([2.0, 50.0, 30.0, 30.0, 20.0, 5.0]), np.zeros(len(lf.KNOTS)))
+    cells = lf.evaluate("paper-nonzero", found, lf.Search(eval_seeds=12), "full")
+    for m in lf.CRITERIA:  # 2 against NSSTC's 3
+        assert cells[m]["relative"].mean == pytest.approx(2.0 / 3.0 - 1.0)
+    assert cells["cost_motion"]["relative"].mean == pytest.approx(2.0 / 4.0 - 1.0)
+    assert set(lf.evaluate("paper-nonzero", found, lf.Search(eval_seeds=12), "blend")) == set(
+        lf.CRITERIA
+    )
+
+
+def test_the_frontier_runs_at_the_shipped_agents_step():
+    import yaml
+
+    from tools import lever_frontier as lf
+
+    hyperparams = yaml.safe_load((lf.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
+    entry = hyperparams["DPCraneGainSchedule-v0"]
+    assert entry["env_kwargs"]["control_period"] == lf.CONTROL_PERIOD
 
 
 def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_gains():
@@ -539,7 +579,8 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     runner = lf.ScheduleRunner("paper-nonzero", 1)
     try:
         space = lf._Candidates("full", runner.table3)
-        gains, knots = space.split(np.vstack([np.zeros(15), np.ones(15)]))
+        dim = len(lf.GAINS) + len(lf.KNOTS)
+        gains, knots = space.split(np.vstack([np.zeros(dim), np.ones(dim)]))
         spec = lf.agent_spec()
         for j, g in enumerate(lf.GAINS):
             k = spec.names.index(g)
@@ -562,5 +603,5 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     tuned = episode_metrics(record.trajectory(0))
     for name in lf.CRITERIA:
         assert m[name][0] == pytest.approx(tuned[name], rel=1e-9)
-    motion = costs.episode_cost("motion", record.trajectory(0), lf.HORIZON)
+    motion = costs.episode_cost("motion", record.trajectory(0), alone.episode_duration)
     assert m["cost_motion"][0] == pytest.approx(motion, rel=1e-9)

@@ -57,8 +57,9 @@ FIGURE = ROOT / "docs" / "figures" / "lever_frontier.png"
 ENV_ID = "DPCraneGainSchedule-v0"
 #: Times [s] of the schedule's knots; it holds the last value after the last knot.
 KNOTS = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
-CONTROL_PERIOD = 0.05
-HORIZON = 10.0  # [s], every scenario here
+#: The shipped gain-schedule agent's step (agents/hyperparams/sac.yml; a test pins it):
+#: a schedule holds each value for as long as the agent holds its action.
+CONTROL_PERIOD = 0.25
 GAINS = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
 TUNABLES = (*GAINS, "surface_blend")
 CRITERIA = ("mae_position", "mae_payload", "peak_force")
@@ -113,6 +114,7 @@ class ScheduleRunner:
             ranges=None,
         ).unwrapped
         self.num_envs = num_envs
+        self.horizon = float(self.env.episode_duration)  # [s], for a stopped episode's cost
         self.table3 = np.array([self.env.default_gains[g] for g in GAINS])
 
     def metrics(self, schedules: np.ndarray, seeds, gains=None) -> dict[str, np.ndarray]:
@@ -132,7 +134,7 @@ class ScheduleRunner:
             return spec.normalized({**fixed, "surface_blend": blend})
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
-        rows = [cost_metrics(record.trajectory(i), HORIZON) for i in range(self.num_envs)]
+        rows = [cost_metrics(record.trajectory(i), self.horizon) for i in range(self.num_envs)]
         for row in rows:
             row["cost_motion"] = episode_cost("motion", row)
         return {m: np.array([r[m] for r in rows]) for m in METRICS}
@@ -392,7 +394,9 @@ def page(results: dict, found: dict, s: Search, seconds: float) -> str:
         f"{LEVER_POSITION_GAIN:.0%} below Table 3's NSSTC, a significantly lower payload MAE, "
         "a peak force not significantly larger, and a motion cost significantly below the "
         "best fixed gains'. This page asks what its channel reaches without learning: "
-        "open-loop schedules searched per scenario on search seeds from "
+        "open-loop schedules, applied every "
+        f"{CONTROL_PERIOD * 1000:.0f} ms (the shipped agent's step), searched per "
+        "scenario on search seeds from "
         f"{TUNE_SEED_START} ({s.search_seeds} per candidate on the paper cases, "
         f"{s.mismatch_search_seeds} on mismatch), the best of each search then run on the "
         f"benchmark's {s.eval_seeds} held-out seeds (from {BENCHMARK_SEED_START}). "

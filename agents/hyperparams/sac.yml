@@ -27,8 +27,9 @@ DPCraneNominal-v0:
   <<: *sac_default
   env_wrapper: agents.wrappers.RandomizedStart
 
-# The shipped agents (agents/zoo/): 32 native vector envs, a 50 ms agent step (the
-# controller still runs every 1 ms inside it), one gradient step per 4 transitions.
+# The shipped agents (agents/zoo/): native vector envs, 32 with a 50 ms agent step
+# (the gain-schedule agent: 128 with a 250 ms step; the controller still runs every
+# 1 ms inside it), one gradient step per 4 transitions.
 # Training draws a plant per episode over the mismatch ranges (scenario "mismatch"),
 # a start from the paper cases or the random-IC box and a target in 0.5 .. 1.5 m.
 # The reward is the baseline-subtracted one: NSSTC with its default gains runs in
@@ -75,14 +76,15 @@ DPCraneGainSchedule-v0:
     observe_plant: true
     observe_progress: true
   # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
-  # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and five times
-  # fewer decisions per episode leave more of the time limit to the gradient steps.
-  # 128 instances cost little more than 32 per step of the native vector env (its cost
-  # is mostly per-call overhead, docs/PERFORMANCE.md). gamma 0.95 keeps the 5 s horizon
-  # that 0.99 had at 50 ms. Evaluated every 10k steps (--eval-freq 10000).
+  # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and the same
+  # transitions and gradient steps as a 50 ms step cover five times the episodes. The
+  # five times longer simulation per transition stays cheap on 128 instances, which
+  # cost little more than 32 per step of the native vector env (its cost is mostly
+  # per-call overhead, docs/PERFORMANCE.md). gamma 0.95 keeps the 5 s horizon that 0.99
+  # had at 50 ms. Evaluated every 10k steps (--eval-freq 10000).
   n_envs: 128
   gradient_steps: 32
-  buffer_size: 500000
+  buffer_size: 500000  # holds every transition of the run
   n_timesteps: !!float 2e5  # what fits the 15-minute training limit on 2 cores
   gamma: 0.95
 
