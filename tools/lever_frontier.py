@@ -115,7 +115,7 @@ class ScheduleRunner:
         ).unwrapped
         self.num_envs = num_envs
         self.horizon = float(self.env.episode_duration)  # [s], for a stopped episode's cost
-        self.table3 = np.array([self.env.default_gains[g] for g in GAINS])
+        self.table3 = table3_gains()
 
     def metrics(self, schedules: np.ndarray, seeds, gains=None) -> dict[str, np.ndarray]:
         """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1]; ``gains``:
@@ -143,19 +143,24 @@ class ScheduleRunner:
         self.env.close()
 
 
+def table3_gains() -> np.ndarray:
+    """Table 3's values of :data:`GAINS`."""
+    table3 = NSSTCParams()
+    return np.array([float(getattr(table3, g)) for g in GAINS])
+
+
 def tuned_schedule(scenario: str) -> tuple[np.ndarray, np.ndarray]:
     """The best fixed gains of ``scenario`` (``nsstc-tuned-schedule``) as a schedule:
     ``(gains, knots)``, its blend constant."""
     _, kwargs = load_preset(TUNED_DIR / scenario / "schedule" / "best.yml")
-    table3 = NSSTCParams()
-    gains = np.array([float(kwargs.get(g, getattr(table3, g))) for g in GAINS])
-    return gains, np.full(len(KNOTS), float(kwargs.get("surface_blend", table3.surface_blend)))
+    gains = np.array([float(kwargs.get(g, v)) for g, v in zip(GAINS, table3_gains())])
+    return gains, np.full(len(KNOTS), float(kwargs.get("surface_blend", 0.0)))
 
 
-def _references(runner: ScheduleRunner, scenario: str, channel: str) -> list[tuple]:
+def _references(scenario: str, channel: str) -> list[tuple]:
     """What a channel's candidates are held against, as ``(gains, knots)``: NSSTC, and
     for ``full`` also the best fixed gains."""
-    sets = [(runner.table3, np.zeros(len(KNOTS)))]
+    sets = [(table3_gains(), np.zeros(len(KNOTS)))]
     if channel == "full":
         sets.append(tuned_schedule(scenario))
     return sets
@@ -210,11 +215,11 @@ def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray
     """The best ``(gains, knots)`` the cross-entropy search finds on the search seeds."""
     population, n_elites, iterations = s.shape(channel)
     n_seeds = s.mismatch_search_seeds if scenario == "mismatch" else s.search_seeds
-    n_refs = 2 if channel == "full" else 1
+    references = _references(scenario, channel)
+    n_refs = len(references)
     seeds = np.tile(TUNE_SEED_START + np.arange(n_seeds), population + n_refs)
     runner = ScheduleRunner(scenario, (population + n_refs) * n_seeds)
     space = _Candidates(channel, runner.table3)
-    references = _references(runner, scenario, channel)
     rng = np.random.default_rng(s.seed)
     mean, spread = space.mean, space.spread
     best, best_score = mean, np.inf
@@ -258,13 +263,13 @@ def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, cha
     held-out seeds, paired."""
     n = s.eval_seeds
     seeds = BENCHMARK_SEED_START + np.arange(n)
-    n_refs = 2 if channel == "full" else 1
-    runner = ScheduleRunner(scenario, (n_refs + 1) * n)
+    sets = [*_references(scenario, channel), found]
+    n_refs = len(sets) - 1
+    runner = ScheduleRunner(scenario, len(sets) * n)
     try:
-        sets = [*_references(runner, scenario, channel), found]
         gains = np.vstack([np.tile(g, (n, 1)) for g, _ in sets])
         knots = np.vstack([np.tile(k, (n, 1)) for _, k in sets])
-        values = runner.metrics(knots, np.tile(seeds, n_refs + 1), gains)
+        values = runner.metrics(knots, np.tile(seeds, len(sets)), gains)
     finally:
         runner.close()
     mine = {m: v[n_refs * n :] for m, v in values.items()}
