@@ -141,6 +141,8 @@ class CraneEvalCallback(EvalCallback):
         self.seeds = seeds
         self.last_metrics: dict[str, float] = {}
         self.evaluations_metrics: list[dict[str, float]] = []
+        self.best_metrics: dict[str, float] = {}  # of the evaluation that kept the best model
+        self.best_timesteps: int | None = None
 
     def _on_step(self) -> bool:
         if not (self.eval_freq > 0 and self.n_calls % self.eval_freq == 0):
@@ -163,6 +165,7 @@ class CraneEvalCallback(EvalCallback):
         continue_training = True
         if mean_reward > self.best_mean_reward:
             self.best_mean_reward = mean_reward
+            self.best_metrics, self.best_timesteps = self.last_metrics, int(self.num_timesteps)
             self._save_best()
             if self.callback_on_new_best is not None:
                 continue_training = self.callback_on_new_best.on_step()

@@ -41,6 +41,7 @@ __all__ = [
     "LinearSchedule",
     "TrainConfig",
     "check_algo_keys",
+    "config_from_entry",
     "load_train_config",
     "parse_kwargs_string",
     "resolve_class",
@@ -380,18 +381,23 @@ def load_train_config(algo: str, env_id: str, path: str | Path | None = None) ->
     if key not in table:
         raise ValueError(f"{file} has no entry for {env_id!r} and no 'default' entry")
     entry = dict(table[key] or {})
+    return config_from_entry(algo, env_id, f"{_display_path(file)}[{key}]", entry)
+
+
+def config_from_entry(algo: str, env_id: str, source: str, entry: dict) -> TrainConfig:
+    """A :class:`TrainConfig` of one hyperparameter entry (a file's, or the
+    ``hyperparams`` a run writes into its ``config.yml``); ``source`` names it."""
+    entry = dict(entry)
     bad = [k for k in _UNSUPPORTED if k in entry]
     if bad:
-        raise ValueError(
-            f"{file}[{key}]: keys {bad} are rl-zoo3 features agents.train does not support"
-        )
+        raise ValueError(f"{source}: keys {bad} are rl-zoo3 features agents.train does not support")
     normalize, normalize_kwargs = _parse_normalize(
         entry.pop("normalize", False), entry.get("gamma")
     )
     return TrainConfig(
         algo=algo,
         env_id=env_id,
-        source=f"{_display_path(file)}[{key}]",
+        source=source,
         policy=entry.pop("policy", "MlpPolicy"),
         n_timesteps=int(float(entry.pop("n_timesteps", 100_000))),
         n_envs=int(entry.pop("n_envs", 1)),

@@ -153,7 +153,8 @@ def batch_predictor(policy) -> Callable[[np.ndarray], np.ndarray] | None:
     return lambda obs: policy.predict(obs, deterministic=True)[0]
 
 
-def _model_file(path: Path) -> Path:
+def model_file(path: Path) -> Path:
+    """``path``, or the ``model.zip`` in it if it is a folder."""
     return path / "model.zip" if path.is_dir() else path
 
 
@@ -203,7 +204,7 @@ def _load_normalizer(model_path: Path, config: dict):
 
 def load_model(model_path: Path, config: dict):
     """Load an SB3 model (algo from ``config`` or by trying each) plus its obs stats."""
-    model_path = _model_file(model_path)
+    model_path = model_file(model_path)
     check_model_files(model_path, config)
     normalizer = _load_normalizer(model_path, config)
     algos = [config["algo"]] if config.get("algo") in ALGOS else list(ALGOS)
@@ -297,7 +298,7 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
         return baseline
     if name == "zero":
         return PolicySpec(label or "zero", "zero", ZERO_ENV_ID, source="zero")
-    path = _model_file(Path(name))
+    path = model_file(Path(name))
     if not path.is_file():
         raise ValueError(
             f"unknown policy {text!r}: not one of {[*baseline_names(), 'zero']} "

@@ -10,6 +10,8 @@ Seed ranges are kept apart, so nothing is evaluated on the seeds it was trained 
 
 * training envs use ``seed + rank`` (small numbers), then unseeded resets;
 * the training-time evaluation uses ``EVAL_SEED_START + k``;
+* the validation of trained models on fresh episodes of their training distribution
+  (``python -m agents.validate``) uses ``VALIDATION_SEED_START + k``;
 * tuning (``python -m agents.tune``: the gain studies' training episodes and the RL
   studies' trial evaluations) uses ``TUNE_SEED_START + k``, below the benchmark's;
 * the benchmark uses ``BENCHMARK_SEED_START + k``.
@@ -28,6 +30,7 @@ __all__ = [
     "OFF_DISTRIBUTION",
     "SCENARIOS",
     "TUNE_SEED_START",
+    "VALIDATION_SEED_START",
     "Scenario",
     "benchmark_scenario",
     "get_scenario",
@@ -36,6 +39,7 @@ __all__ = [
 ]
 
 EVAL_SEED_START = 10_000
+VALIDATION_SEED_START = 20_000
 TUNE_SEED_START = 100_000
 BENCHMARK_SEED_START = 1_000_000
 

@@ -532,7 +532,14 @@ def _copy_to_zoo(out: Path, dest: Path, info: dict, eval_cb) -> None:
         elif target.exists():
             target.unlink()  # stale statistics of an earlier model
     selection = "best mean eval return" if use_best else "final"
-    _write_yaml(dest / "config.yml", {**info, "model_selection": selection})
+    selected = {"model_selection": selection}
+    if use_best:  # the run's info describes its final model; this one is the kept one's
+        selected.update(
+            eval_metrics=eval_cb.best_metrics,
+            selected_at_timesteps=eval_cb.best_timesteps,
+            best_mean_eval_return=float(eval_cb.best_mean_reward),
+        )
+    _write_yaml(dest / "config.yml", {**info, **selected})
     print(f"copied {selection} model to {dest}")
 
 

@@ -254,7 +254,8 @@ def test_resume_from_checkpoint_continues_counts_and_stats(tmp_path):
 
 def test_zoo_copy_ships_model_stats_and_config(tmp_path):
     zoo = tmp_path / "zoo"
-    _train(tmp_path, "sac", "DPCrane-v0", extra=["--zoo", "--zoo-dir", str(zoo)])
+    extra = ["--zoo", "--zoo-dir", str(zoo), "--eval-freq", "32"]
+    out = _train(tmp_path, "sac", "DPCrane-v0", extra=extra)
     shipped = zoo / "DPCrane-v0"
     assert {p.name for p in shipped.iterdir()} == {
         "model.zip",
@@ -265,6 +266,14 @@ def test_zoo_copy_ships_model_stats_and_config(tmp_path):
     cfg = yaml.safe_load((shipped / "config.yml").read_text())
     assert cfg["model_selection"] == "best mean eval return"
     assert load_policy_spec(str(shipped)).env_id == "DPCrane-v0"
+    logged = np.load(out / "evaluations.npz")
+    means = logged["results"].mean(axis=1)
+    best = int(np.argmax(means))  # the first of equal bests, as the callback keeps it
+    assert best < len(means) - 1 == 2, "this seed's best is not its last: tells them apart"
+    assert cfg["selected_at_timesteps"] == logged["timesteps"][best]
+    assert cfg["best_mean_eval_return"] == pytest.approx(means[best])
+    for name, value in cfg["eval_metrics"].items():  # the kept model's, not the last one's
+        assert value == pytest.approx(logged[f"metric_{name}"][best], nan_ok=True), name
 
 
 # CLI errors ------------------------------------------------------------------
@@ -419,3 +428,39 @@ def test_relative_force_budget_follows_the_controllers_starting_force():
     np.testing.assert_allclose(venv.episode_budget, 0.5 * np.abs(obs[:, 10]) * 250.0)
     with pytest.raises(ValueError, match="relative"):
         ForceBudget(gym.make("DPCrane-v0"), relative=-1.0)
+
+
+# Validation on fresh episodes (agents.validate) ---------------------------------------
+def test_validation_on_the_training_eval_seeds_reproduces_the_runs_own_evaluation(tmp_path):
+    """``agents.validate`` builds the training-time evaluation from the model's own
+    config.yml (env, kwargs, wrappers, normalisation): on the eval seeds it gives back
+    the return and metrics the run recorded for the model it kept."""
+    from agents.scenarios import EVAL_SEED_START, VALIDATION_SEED_START
+    from agents.validate import validate
+
+    extra = ["--hyperparam", "n_envs=4", "--eval-episodes", "3"]
+    out = _train(tmp_path, "sac", "DPCraneGainSchedule-v0", extra=extra)
+    logged = np.load(out / "evaluations.npz")
+    best = int(np.argmax(logged["results"].mean(axis=1)))  # the evaluation that kept it
+    returns, rows = validate(out / "best" / "best_model.zip", 3, EVAL_SEED_START)
+    np.testing.assert_allclose(returns, logged["results"][best], rtol=1e-6, atol=1e-9)
+    for name in ("mae_position", "mae_payload", "peak_force"):
+        want = logged[f"metric_{name}"][best]
+        assert np.mean([r[name] for r in rows]) == pytest.approx(want, rel=1e-6), name
+    fresh, _ = validate(out / "best" / "best_model.zip", 3)
+    assert not np.allclose(fresh, returns), "fresh seeds, other episodes"
+    assert VALIDATION_SEED_START > EVAL_SEED_START + 1000
+
+
+def test_validate_refuses_a_model_without_its_run_config_and_the_benchmark_seeds(
+    tmp_path, capsys
+):
+    from agents import ZOO_DIR
+    from agents.validate import main as validate_main
+
+    shipped = ZOO_DIR / "DPCraneTuning-v0"
+    shutil.copy(shipped / "model.zip", tmp_path / "model.zip")  # no config.yml beside it
+    assert validate_main([str(tmp_path), "--episodes", "4"]) == 2
+    assert "config.yml" in capsys.readouterr().err
+    assert validate_main([str(shipped), "--episodes", "4", "--seed-start", "999998"]) == 2
+    assert "benchmark" in capsys.readouterr().err

@@ -102,8 +102,8 @@ def test_ctrl_c_saves_model_statistics_and_config_and_exits_130(tmp_path):
     _wait_for(lambda: _checkpoints(out) and (out / "evaluations.npz").is_file(), proc)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == INTERRUPTED_EXIT_CODE == 130
-    assert "Traceback" not in err
+    assert proc.returncode == INTERRUPTED_EXIT_CODE == 130, err[-3000:]  # why, if it ever fails
+    assert "Traceback" not in err, err[-3000:]
     (line,) = [x for x in err.splitlines() if "interrupted" in x]
     assert line.startswith("crane-train: interrupted at ") and str(out) in line
     model = PPO.load(out / "model.zip", device="cpu")

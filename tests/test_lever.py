@@ -496,6 +496,30 @@ def test_a_zero_blend_schedule_is_nsstc_alone_and_a_late_blend_moves_the_cart_so
     assert m["peak_force"][1] == pytest.approx(m["peak_force"][0])  # the kick is Table 3's
 
 
+def test_the_kick_channel_is_nsstc_over_the_first_agent_step_and_its_own_after():
+    """A ``kick`` row runs NSSTC alone over the first agent step whatever its gains and
+    blend, and the same row without it does not; from the second step on its own
+    schedule acts."""
+    from tools import lever_frontier as lf
+
+    spec = lf.agent_spec()
+    wild = np.array([spec.low[spec.names.index(g)] for g in lf.GAINS])  # far from Table 3
+    runner = lf.ScheduleRunner("paper-zero", 3)
+    try:
+        knots = np.vstack([np.zeros(len(lf.KNOTS)), np.ones((2, len(lf.KNOTS)))])
+        gains = np.vstack([runner.table3, wild, wild])
+        record = runner.run(knots, [3, 3, 3], gains, np.array([False, True, False]))
+        first = int(np.sum(record.t < lf.CONTROL_PERIOD - 1e-9))  # substeps of step one
+        forces = record.force
+        starts = lf._nsstc_start("kick", 2, 3), lf._nsstc_start("full", 2, 3)
+    finally:
+        runner.close()
+    np.testing.assert_array_equal(forces[1][:first], forces[0][:first])
+    assert np.abs(forces[2][:first] - forces[0][:first]).max() > 1.0
+    assert np.abs(forces[1][first:] - forces[0][first:]).max() > 1.0
+    assert starts[0].tolist() == [False] * 2 + [True] * 3 and not starts[1].any()
+
+
 def test_the_frontier_score_penalises_payload_and_peak_only_past_their_bounds():
     from tools import lever_frontier as lf
 
@@ -539,7 +563,7 @@ def test_the_full_frontier_holds_criteria_to_nsstc_and_motion_to_the_tuned_gains
         def __init__(self, scenario, num_envs):
             self.table3 = np.array([3.0, 50.0, 30.0, 30.0, 20.0, 5.0])
 
-        def metrics(self, schedules, seeds, gains):
+        def metrics(self, schedules, seeds, gains, nsstc_start=None):
             return {m: gains[:, 0].copy() for m in lf.METRICS}
 
         def close(self):

@@ -15,7 +15,11 @@ seeds (``TUNE_SEED_START`` onward), in two forms:
 * ``full``: the agent's whole channel held open-loop: the six gains at searched
   constants inside the agent's ranges (``ranges="safe"``) and the same
   ``surface_blend`` schedule; scored by the motion cost over the best fixed gains',
-  with penalties for missing any of the three criteria against NSSTC.
+  with penalties for missing any of the three criteria against NSSTC;
+* ``kick``: ``full`` that starts as NSSTC: over the first agent step Table 3's gains
+  and no blend, so the initial force kick, which sets the peak on a step from rest, is
+  NSSTC's; the searched constants and schedule from the second step on. The agent can
+  act so (it picks its gains every step); a schedule with one set of gains cannot.
 
 The best of each search is then run on the benchmark's held-out seeds, paired with
 NSSTC (and, for ``full``, with the best fixed gains), and written to
@@ -64,7 +68,9 @@ GAINS = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
 TUNABLES = (*GAINS, "surface_blend")
 CRITERIA = ("mae_position", "mae_payload", "peak_force")
 METRICS = (*CRITERIA, "cost_motion")
-CHANNELS = ("blend", "full")
+CHANNELS = ("blend", "full", "kick")
+#: The channels that search the six gains too and are scored by the motion cost.
+GAIN_CHANNELS = ("full", "kick")
 #: The search keeps the payload MAE this share below NSSTC's, to leave room on new seeds.
 PAYLOAD_MARGIN = 0.02
 #: ... and, for ``full``, the position MAE this share past the target's gain.
@@ -87,7 +93,7 @@ class Search:
 
     def shape(self, channel: str) -> tuple[int, int, int]:
         """``(population, elites, iterations)`` of a channel's search."""
-        if channel == "full":
+        if channel in GAIN_CHANNELS:
             return self.full_population, self.full_elites, self.full_iterations
         return self.population, self.elites, self.iterations
 
@@ -117,23 +123,32 @@ class ScheduleRunner:
         self.horizon = float(self.env.episode_duration)  # [s], for a stopped episode's cost
         self.table3 = table3_gains()
 
-    def metrics(self, schedules: np.ndarray, seeds, gains=None) -> dict[str, np.ndarray]:
-        """``schedules``: ``(num_envs, len(KNOTS))`` blends in [0, 1]; ``gains``:
-        ``(num_envs, 6)`` values of :data:`GAINS` (default Table 3's; with a row of zero
-        blends that is NSSTC alone). Returns each of :data:`METRICS` as a ``(num_envs,)``
-        array."""
+    def run(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None):
+        """The batch record of the schedules. ``schedules``: ``(num_envs, len(KNOTS))``
+        blends in [0, 1]; ``gains``: ``(num_envs, 6)`` values of :data:`GAINS` (default
+        Table 3's; with a row of zero blends that is NSSTC alone); ``nsstc_start``:
+        ``(num_envs,)`` bools, the rows that run NSSTC alone over the first agent step
+        (the ``kick`` channel)."""
         spec = self.env.tuning
         gains = np.tile(self.table3, (self.num_envs, 1)) if gains is None else gains
-        fixed = {g: gains[:, j] for j, g in enumerate(GAINS)}
+        start = np.zeros(self.num_envs, bool) if nsstc_start is None else nsstc_start
         steps = [0]
 
         def predict(obs):
             t = steps[0] * CONTROL_PERIOD
             steps[0] += 1
             blend = np.array([np.interp(t, KNOTS, row) for row in schedules])
+            now = np.where(start[:, None], self.table3, gains) if t == 0.0 else gains
+            blend = np.where(start, 0.0, blend) if t == 0.0 else blend
+            fixed = {g: now[:, j] for j, g in enumerate(GAINS)}
             return spec.normalized({**fixed, "surface_blend": blend})
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
+        return record
+
+    def metrics(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None):
+        """Each of :data:`METRICS` of :meth:`run` as a ``(num_envs,)`` array."""
+        record = self.run(schedules, seeds, gains, nsstc_start)
         rows = [cost_metrics(record.trajectory(i), self.horizon) for i in range(self.num_envs)]
         for row in rows:
             row["cost_motion"] = episode_cost("motion", row)
@@ -159,9 +174,9 @@ def tuned_schedule(scenario: str) -> tuple[np.ndarray, np.ndarray]:
 
 def _references(scenario: str, channel: str) -> list[tuple]:
     """What a channel's candidates are held against, as ``(gains, knots)``: NSSTC, and
-    for ``full`` also the best fixed gains."""
+    for the gain channels also the best fixed gains."""
     sets = [(table3_gains(), np.zeros(len(KNOTS)))]
-    if channel == "full":
+    if channel in GAIN_CHANNELS:
         sets.append(tuned_schedule(scenario))
     return sets
 
@@ -186,8 +201,8 @@ def _full_score(relative: dict[str, np.ndarray], motion_over_tuned: np.ndarray) 
 
 
 class _Candidates:
-    """A channel's candidates as points of the unit cube: for ``full`` the six gains
-    (mapped onto the agent's ranges) then the knots; for ``blend`` the knots alone."""
+    """A channel's candidates as points of the unit cube: for the gain channels the six
+    gains (mapped onto the agent's ranges) then the knots; for ``blend`` the knots alone."""
 
     def __init__(self, channel: str, table3: np.ndarray):
         spec = agent_spec()
@@ -196,7 +211,7 @@ class _Candidates:
         self.high = np.array([spec.high[spec.names.index(g)] for g in GAINS])
         self.table3 = table3
         knots = np.interp(KNOTS, (0.0, 1.0, 2.0, 6.0), (0.0, 0.3, 1.0, 1.0))
-        if channel == "full":
+        if channel in GAIN_CHANNELS:
             unit = (np.clip(table3, self.low, self.high) - self.low) / (self.high - self.low)
             self.mean = np.concatenate([unit, knots])
             self.spread = np.concatenate([np.full(len(GAINS), 0.25), np.full(len(KNOTS), 0.35)])
@@ -205,10 +220,15 @@ class _Candidates:
 
     def split(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(gains, knots)`` of ``(n, dim)`` points."""
-        if self.channel != "full":
+        if self.channel not in GAIN_CHANNELS:
             return np.tile(self.table3, (len(points), 1)), points
         n = len(GAINS)
         return self.low + points[:, :n] * (self.high - self.low), points[:, n:]
+
+
+def _nsstc_start(channel: str, n_refs: int, n_candidates: int) -> np.ndarray:
+    """The rows of a batch (references first) that start as NSSTC: ``kick``'s candidates."""
+    return np.repeat([False, channel == "kick"], [n_refs, n_candidates])
 
 
 def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray, np.ndarray]:
@@ -219,6 +239,7 @@ def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray
     n_refs = len(references)
     seeds = np.tile(TUNE_SEED_START + np.arange(n_seeds), population + n_refs)
     runner = ScheduleRunner(scenario, (population + n_refs) * n_seeds)
+    start = _nsstc_start(channel, n_refs * n_seeds, population * n_seeds)
     space = _Candidates(channel, runner.table3)
     rng = np.random.default_rng(s.seed)
     mean, spread = space.mean, space.spread
@@ -231,11 +252,14 @@ def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray
             all_gains = np.vstack([*(g for g, _ in references), gains])
             all_knots = np.vstack([*(k for _, k in references), knots])
             values = runner.metrics(
-                np.repeat(all_knots, n_seeds, axis=0), seeds, np.repeat(all_gains, n_seeds, axis=0)
+                np.repeat(all_knots, n_seeds, axis=0),
+                seeds,
+                np.repeat(all_gains, n_seeds, axis=0),
+                start,
             )
             means = {m: v.reshape(-1, n_seeds).mean(axis=1) for m, v in values.items()}
             relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
-            if channel == "full":
+            if channel in GAIN_CHANNELS:
                 motion = means["cost_motion"][n_refs:] / means["cost_motion"][1] - 1.0
                 score = _full_score(relative, motion)
             else:
@@ -259,8 +283,8 @@ def _paired(mine: np.ndarray, reference: np.ndarray, seed: int) -> dict:
 
 
 def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, channel: str):
-    """The schedule against NSSTC (and, for ``full``, the best fixed gains) on the
-    held-out seeds, paired."""
+    """The schedule against NSSTC (and, for the gain channels, the best fixed gains) on
+    the held-out seeds, paired."""
     n = s.eval_seeds
     seeds = BENCHMARK_SEED_START + np.arange(n)
     sets = [*_references(scenario, channel), found]
@@ -269,12 +293,13 @@ def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, cha
     try:
         gains = np.vstack([np.tile(g, (n, 1)) for g, _ in sets])
         knots = np.vstack([np.tile(k, (n, 1)) for _, k in sets])
-        values = runner.metrics(knots, np.tile(seeds, len(sets)), gains)
+        start = _nsstc_start(channel, n_refs * n, n)
+        values = runner.metrics(knots, np.tile(seeds, len(sets)), gains, start)
     finally:
         runner.close()
     mine = {m: v[n_refs * n :] for m, v in values.items()}
     out = {m: _paired(mine[m], values[m][:n], s.seed) for m in CRITERIA}
-    if channel == "full":
+    if channel in GAIN_CHANNELS:
         out["cost_motion"] = _paired(mine["cost_motion"], values["cost_motion"][n : 2 * n], s.seed)
     return out
 
@@ -288,7 +313,7 @@ def _verdict(cell: dict, p: float) -> str:
 
 def _meets(cells: dict, p: dict) -> bool:
     """The target's criteria against NSSTC (``agents.verdicts``), and with a motion-cost
-    cell (``full``) its fourth: significantly below the best fixed gains'."""
+    cell (the gain channels) its fourth: significantly below the best fixed gains'."""
     position = cells["mae_position"]["relative"]
     ok = (
         position is not None
@@ -351,14 +376,14 @@ def _blend_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
     return lines
 
 
-def _full_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
+def _full_intro(s: Search) -> list[str]:
     population, elites, iterations = s.shape("full")
     spec = agent_spec()
     ranges = ", ".join(
         f"{g} [{spec.low[spec.names.index(g)]:g}, {spec.high[spec.names.index(g)]:g}]"
         for g in GAINS
     )
-    lines = [
+    return [
         "## The whole channel open-loop (`full`)",
         "",
         "The six gains at searched constants inside the agent's ranges "
@@ -370,6 +395,26 @@ def _full_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
         f"payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak above NSSTC's. "
         "The motion cost is against the best fixed gains, the other columns against "
         "NSSTC; the last column applies all four of the target's criteria:",
+    ]
+
+
+def _kick_intro() -> list[str]:
+    return [
+        "## The whole channel, starting as NSSTC (`kick`)",
+        "",
+        "As `full`, searched and scored the same way, but over the first agent step "
+        f"(the first {CONTROL_PERIOD * 1000:.0f} ms) the controller is NSSTC itself: "
+        "Table 3's gains and no blend, so the initial force kick of a step from rest, "
+        "which sets the peak force there, is NSSTC's. The searched constants and "
+        "schedule act from the second step on. The agent can act so, since it picks "
+        "its gains every step; one set of constant gains cannot:",
+    ]
+
+
+def _gain_section(channel: str, results: dict, found: dict, p: dict, s: Search) -> list[str]:
+    intro = _kick_intro() if channel == "kick" else _full_intro(s)
+    lines = [
+        *intro,
         "",
         "| scenario | position MAE | p | payload MAE | p | peak force | p "
         "| motion cost vs best fixed gains | p | meets the target |",
@@ -418,8 +463,9 @@ def page(results: dict, found: dict, s: Search, seconds: float) -> str:
     ]
     if "blend" in results:
         lines += [*_blend_section(results["blend"], found["blend"], p["blend"], s), ""]
-    if "full" in results:
-        lines += [*_full_section(results["full"], found["full"], p["full"], s), ""]
+    for ch in GAIN_CHANNELS:
+        if ch in results:
+            lines += [*_gain_section(ch, results[ch], found[ch], p[ch], s), ""]
     lines += [f"![schedules](figures/{FIGURE.name})", ""]
     return "\n".join(lines)
 

@@ -80,13 +80,15 @@ DPCraneGainSchedule-v0:
   # transitions and gradient steps as a 50 ms step cover five times the episodes. The
   # five times longer simulation per transition stays cheap on 128 instances, which
   # cost little more than 32 per step of the native vector env (its cost is mostly
-  # per-call overhead, docs/PERFORMANCE.md). gamma 0.95 keeps the 5 s horizon that 0.99
-  # had at 50 ms. Evaluated every 10k steps (--eval-freq 10000).
+  # per-call overhead, docs/PERFORMANCE.md). gamma 0.97 (an 8 s horizon at 250 ms) won
+  # over 0.95 and 0.99 on the training-time evaluation and on fresh validation episodes
+  # (python -m agents.validate; agents/zoo/NOTES.md item 9). Evaluated every 10k steps
+  # (--eval-freq 10000).
   n_envs: 128
   gradient_steps: 32
   buffer_size: 500000  # holds every transition of the run
   n_timesteps: !!float 2e5  # what fits the 15-minute training limit on 2 cores
-  gamma: 0.95
+  gamma: 0.97
 
 # The theta/gamma tuner (the paper's future work) on the paper's criteria, inside the
 # ranges that stay safe on a plant the controller does not know.

@@ -10,10 +10,10 @@ env_kwargs:
 seed: 0
 status: complete
 total_timesteps: 200064
-train_seconds: 720.7
+train_seconds: 830.1
 vec_env: native
-command: python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --no-progress-bar
-  --eval-freq 10000
+command: python -m agents.train --algo sac --env DPCraneGainSchedule-v0 --zoo --eval-freq
+  10000 --no-progress-bar
 hyperparams_source: agents/hyperparams/sac.yml[DPCraneGainSchedule-v0]
 hyperparams:
   policy: MlpPolicy
@@ -22,7 +22,7 @@ hyperparams:
   normalize:
     norm_obs: true
     norm_reward: false
-    gamma: 0.95
+    gamma: 0.97
   env_kwargs:
     control_period: 0.25
     scenario: mismatch
@@ -39,7 +39,7 @@ hyperparams:
   buffer_size: 500000
   batch_size: 256
   learning_starts: 6400
-  gamma: 0.95
+  gamma: 0.97
   tau: 0.01
   train_freq: 1
   gradient_steps: 32
@@ -79,17 +79,17 @@ eval_seeds:
 - 10030
 - 10031
 eval_metrics:
-  mae_position: 0.20878128746030178
-  mse_position: 0.12602588271434853
-  mae_hook: 0.0144644417449704
-  mse_hook: 0.0005525622697822236
-  mae_payload: 0.01693749538489507
-  mse_payload: 0.0007880527833995181
-  mae_force: 12.104786208641347
-  mse_force: 313.9087349893175
-  peak_force: 49.63028217165241
-  peak_payload: 0.0845679395283601
-  success: 0.4375
+  mae_position: 0.20357390814287674
+  mse_position: 0.12421679442178368
+  mae_hook: 0.013843756231589479
+  mse_hook: 0.0005317999810474151
+  mae_payload: 0.01591298313488091
+  mse_payload: 0.0007302155737696596
+  mae_force: 10.841260479738382
+  mse_force: 267.79552786963814
+  peak_force: 45.37007803488915
+  peak_payload: 0.08510221760924586
+  success: 0.53125
 versions:
   python: 3.11.7
   crane_gym: 0.1.0
@@ -97,3 +97,5 @@ versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
 model_selection: best mean eval return
+selected_at_timesteps: 119808
+best_mean_eval_return: 3.8748036992740253

@@ -1,0 +1,104 @@
+"""Returns of trained models on fresh episodes of their training distribution:
+``python -m agents.validate MODEL [MODEL ...]``.
+
+A training run keeps the model with the best mean return on its training-time
+evaluation episodes (``EVAL_SEED_START`` onward). Those episodes choose the model, so
+its return on them is biased upward, and two runs whose best returns differ by less
+than one run's returns move between evaluations cannot be told apart by them. This
+command runs each model on episodes no run has seen (``VALIDATION_SEED_START`` onward,
+disjoint from the training-time evaluation, tuning and benchmark seeds) the way the
+training-time evaluation runs them: the env, its kwargs and wrappers and the
+normalisation of the model's ``config.yml``, on the native vector env. It prints each
+model's mean return with its seeded bootstrap 95% interval, and the paired difference
+of each further model to the first on the same episodes. The benchmark's held-out seeds
+stay for the benchmark.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .callbacks import evaluate_on_seeds
+from .config import config_from_entry
+from .envs import EVAL_BATCH, find_vecnormalize, make_vec_env, wrap_vecnormalize
+from .policies import check_model_files, load_model, model_file, read_model_config
+from .scenarios import BENCHMARK_SEED_START, VALIDATION_SEED_START
+from .stats import mean_ci, paired_difference
+
+COMMAND = "python -m agents.validate"
+DEFAULT_EPISODES = 256
+
+
+def _env_of(model_path: Path, config: dict, n_envs: int):
+    """The model's training env (its ``config.yml``), normalisation frozen at the model's
+    statistics, ``n_envs`` instances."""
+    if not config.get("env_id") or not config.get("hyperparams"):
+        raise ValueError(f"{str(model_path)!r} has no run config.yml (env_id, hyperparams)")
+    source = f"the config.yml of {model_path}"
+    cfg = config_from_entry(config.get("algo", ""), config["env_id"], source, config["hyperparams"])
+    venv = make_vec_env(cfg.env_id, n_envs, None, cfg.env_kwargs, cfg.env_wrappers)
+    if not cfg.normalize:
+        return venv
+    return wrap_vecnormalize(venv, cfg.normalize_kwargs, find_vecnormalize(model_path), False)
+
+
+def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
+    """``(returns, metric_rows)`` of the model at ``model_path`` on seeds ``seed_start``
+    (default :data:`VALIDATION_SEED_START`) onward, one per episode, as
+    :func:`agents.callbacks.evaluate_on_seeds` gives them."""
+    path = model_file(Path(model_path))
+    config = read_model_config(path)
+    check_model_files(path, config)
+    start = VALIDATION_SEED_START if seed_start is None else int(seed_start)
+    if start + episodes > BENCHMARK_SEED_START:
+        raise ValueError(
+            f"seeds {start}..{start + episodes - 1} reach the benchmark's (from "
+            f"{BENCHMARK_SEED_START}): validation must not choose on the held-out seeds"
+        )
+    venv = _env_of(path, config, min(episodes, EVAL_BATCH))
+    try:
+        model = load_model(path, config).model
+        returns, _, rows = evaluate_on_seeds(model, venv, range(start, start + episodes))
+    finally:
+        venv.close()
+    return np.asarray(returns, dtype=float), rows
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
+    p.add_argument("models", nargs="+", help="model.zip files or folders holding one")
+    p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES)
+    p.add_argument("--seed-start", type=int, default=VALIDATION_SEED_START)
+    return p
+
+
+def _interval_text(ci) -> str:
+    return f"{ci.mean:+.3f} [{ci.low:+.3f}, {ci.high:+.3f}]"
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.episodes < 2:
+        print(f"{COMMAND}: --episodes must be at least 2", file=sys.stderr)
+        return 2
+    print(f"mean return on {args.episodes} episodes from seed {args.seed_start} [95% CI]:")
+    returns = []
+    for model in args.models:  # one line as each model finishes
+        try:
+            returns.append(validate(model, args.episodes, args.seed_start)[0])
+        except ValueError as exc:
+            print(f"{COMMAND}: {exc}", file=sys.stderr)
+            return 2
+        print(f"  {model}: {_interval_text(mean_ci(returns[-1]))}", flush=True)
+    for model, r in zip(args.models[1:], returns[1:]):
+        diff = paired_difference(r, returns[0])
+        print(f"  {model} - {args.models[0]}: {_interval_text(diff)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
