@@ -10,8 +10,11 @@ disjoint from the training-time evaluation, tuning and benchmark seeds) the way 
 training-time evaluation runs them: the env, its kwargs and wrappers and the
 normalisation of the model's ``config.yml``, on the native vector env. It prints each
 model's mean return with its seeded bootstrap 95% interval, and the paired difference
-of each further model to the first on the same episodes. The benchmark's held-out seeds
-stay for the benchmark.
+of each further model to the first on the same episodes, in the return and, as shares
+of the first model's means, in the position error, the payload sway and the peak force
+(the terms of the ``"motion"`` cost; the env-step-grid metrics of the training-time
+evaluation), so a gain in return shows where it comes from. The benchmark's held-out
+seeds stay for the benchmark.
 """
 
 from __future__ import annotations
@@ -27,10 +30,12 @@ from .config import config_from_entry
 from .envs import EVAL_BATCH, find_vecnormalize, make_vec_env, wrap_vecnormalize
 from .policies import check_model_files, load_model, model_file, read_model_config
 from .scenarios import BENCHMARK_SEED_START, VALIDATION_SEED_START
-from .stats import mean_ci, paired_difference
+from .stats import mean_ci, paired_difference, paired_relative_difference
 
 COMMAND = "python -m agents.validate"
 DEFAULT_EPISODES = 256
+#: The metrics whose paired change is printed beside the return's.
+TERMS = ("mae_position", "mae_payload", "peak_force")
 
 
 def _env_of(model_path: Path, config: dict, n_envs: int):
@@ -80,23 +85,37 @@ def _interval_text(ci) -> str:
     return f"{ci.mean:+.3f} [{ci.low:+.3f}, {ci.high:+.3f}]"
 
 
+def _share_text(ci) -> str:
+    return "-" if ci is None else f"{ci.mean:+.1%} [{ci.low:+.1%}, {ci.high:+.1%}]"
+
+
+def _terms(rows) -> dict[str, np.ndarray]:
+    return {t: np.array([r[t] for r in rows], dtype=float) for t in TERMS}
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.episodes < 2:
         print(f"{COMMAND}: --episodes must be at least 2", file=sys.stderr)
         return 2
     print(f"mean return on {args.episodes} episodes from seed {args.seed_start} [95% CI]:")
-    returns = []
+    runs = []
     for model in args.models:  # one line as each model finishes
         try:
-            returns.append(validate(model, args.episodes, args.seed_start)[0])
+            returns, rows = validate(model, args.episodes, args.seed_start)
         except ValueError as exc:
             print(f"{COMMAND}: {exc}", file=sys.stderr)
             return 2
-        print(f"  {model}: {_interval_text(mean_ci(returns[-1]))}", flush=True)
-    for model, r in zip(args.models[1:], returns[1:]):
-        diff = paired_difference(r, returns[0])
-        print(f"  {model} - {args.models[0]}: {_interval_text(diff)}")
+        runs.append((returns, _terms(rows)))
+        print(f"  {model}: {_interval_text(mean_ci(returns))}", flush=True)
+    (first, first_terms), *others = runs
+    for model, (returns, terms) in zip(args.models[1:], others):
+        changes = ", ".join(
+            f"{t} {_share_text(paired_relative_difference(terms[t], first_terms[t]))}"
+            for t in TERMS
+        )
+        print(f"  {model} - {args.models[0]}: return "
+              f"{_interval_text(paired_difference(returns, first))}; {changes}")  # fmt: skip
     return 0
 
 

@@ -464,3 +464,17 @@ def test_validate_refuses_a_model_without_its_run_config_and_the_benchmark_seeds
     assert "config.yml" in capsys.readouterr().err
     assert validate_main([str(shipped), "--episodes", "4", "--seed-start", "999998"]) == 2
     assert "benchmark" in capsys.readouterr().err
+
+
+def test_validate_prints_the_paired_change_in_return_and_in_the_motion_terms(capsys):
+    """A model against itself: zero change in the return and in every term."""
+    from agents import ZOO_DIR
+    from agents.validate import TERMS
+    from agents.validate import main as validate_main
+
+    shipped = str(ZOO_DIR / "DPCraneTuning-v0")
+    assert validate_main([shipped, shipped, "--episodes", "3"]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if " - " in x]
+    assert "return +0.000 [+0.000, +0.000]" in line
+    for term in TERMS:
+        assert f"{term} +0.0% [+0.0%, +0.0%]" in line
