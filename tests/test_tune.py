@@ -259,6 +259,32 @@ def test_journal_storage_heartbeats_fail_and_retry_a_dead_workers_trial(tmp_path
     assert heartbeat.fail_stale(study) == []
 
 
+def test_a_trial_whose_worker_died_before_its_first_heartbeat_is_failed_and_retried(tmp_path):
+    """Optuna's RDB storage never fails a running trial without a heartbeat: a worker
+    killed between creating a trial and its first beat would leave it running for ever,
+    and every other worker waiting for it. It is failed by its start time instead."""
+    storage, heartbeat = open_storage(
+        None, tmp_path / "s.db", heartbeat_interval=1, grace_period=2
+    )
+    assert heartbeat.native
+    study, _ = open_study("s", storage, "minimize", {}, seed=0)
+    dead = study.ask()  # never beats
+    dead.suggest_float("x", 0, 1)
+    live = study.ask()
+    live.suggest_float("x", 0, 1)
+    heartbeat.beat(live._trial_id)
+    assert heartbeat.fail_stale(study) == []  # not past the grace period yet
+    time.sleep(2.5)
+    heartbeat.beat(live._trial_id)
+    assert heartbeat.fail_stale(study) == [dead.number]
+    trials = study.get_trials()
+    assert trials[dead.number].state == TrialState.FAIL
+    assert trials[live.number].state == TrialState.RUNNING
+    retry = trials[-1]
+    assert retry.state == TrialState.WAITING and retry.params == trials[dead.number].params
+    assert heartbeat.fail_stale(study) == []
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [

@@ -6,7 +6,7 @@ least 20 % below Table 3's NSSTC, a lower payload MAE and no larger peak force, 
 fixed gains' (``nsstc-tuned-schedule``). Whether a failed target is the learner's
 shortfall or the channel's limit is a question about the channel, so this tool
 searches the channel directly, per scenario, by the cross-entropy method on search
-seeds (``TUNE_SEED_START`` onward), in two forms:
+seeds (``TUNE_SEED_START`` onward), in three forms:
 
 * ``blend``: an open-loop schedule of ``surface_blend`` (piecewise linear in time
   through :data:`KNOTS`), the other gains at Table 3's; scored by the position MAE
@@ -22,7 +22,7 @@ seeds (``TUNE_SEED_START`` onward), in two forms:
   act so (it picks its gains every step); a schedule with one set of gains cannot.
 
 The best of each search is then run on the benchmark's held-out seeds, paired with
-NSSTC (and, for ``full``, with the best fixed gains), and written to
+NSSTC (and, for ``full`` and ``kick``, with the best fixed gains), and written to
 ``docs/LEVER_FRONTIER.md`` with its figure.
 
 What it shows is what one searched schedule reaches, not a bound: a search that finds
@@ -73,7 +73,7 @@ CHANNELS = ("blend", "full", "kick")
 GAIN_CHANNELS = ("full", "kick")
 #: The search keeps the payload MAE this share below NSSTC's, to leave room on new seeds.
 PAYLOAD_MARGIN = 0.02
-#: ... and, for ``full``, the position MAE this share past the target's gain.
+#: ... and, for ``full`` and ``kick``, the position MAE this share past the target's gain.
 POSITION_MARGIN = 0.02
 PENALTY = 3.0
 

@@ -65,6 +65,10 @@ __all__ = [
 COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING, TrialState.WAITING)
 #: System attribute holding a trial's last heartbeat (journal storage; Unix time).
 HEARTBEAT_ATTR = "crane_tune:heartbeat"
+#: System attribute set after a trial's first native heartbeat: Optuna's RDB storage
+#: never fails a running trial that has no heartbeat (its worker died between creating
+#: it and its first beat), so such a trial is failed by its start time instead.
+BEATEN_ATTR = "crane_tune:beaten"
 #: User attribute of a trial given back because the budget was full.
 OVER_BUDGET_ATTR = "over_budget"
 #: Study user attribute recording what the study measures (checked on resume).
@@ -262,6 +266,7 @@ class Heartbeat:
         self.interval, self.grace, self.retry = interval, grace, retry
         # native: the storage keeps the beats itself (Optuna's RDB heartbeat)
         self.native = native
+        self._beaten: set[int] = set()
 
     @property
     def enabled(self) -> bool:
@@ -272,6 +277,9 @@ class Heartbeat:
             return
         if self.native:
             self.storage.record_heartbeat(trial_id)
+            if trial_id not in self._beaten:  # after the beat: marked means it has one
+                self.storage.set_trial_system_attr(trial_id, BEATEN_ATTR, True)
+                self._beaten.add(trial_id)
         else:
             self.storage.set_trial_system_attr(trial_id, HEARTBEAT_ATTR, time.time())
 
@@ -301,17 +309,25 @@ class Heartbeat:
 
     def fail_stale(self, study) -> list[int]:
         """Fail the running trials whose heartbeat timed out (and retry them); returns
-        the numbers of the trials this call failed (the native path reports none)."""
+        the numbers of the trials this call failed (on the native path, only those that
+        never beat: Optuna fails and reports the others itself)."""
         if not self.enabled:
             return []
         if self.native:
             with _quiet_experimental():
                 optuna.storages.fail_stale_trials(study)
-            return []
+            return self._fail_older_than_grace(study, lambda t: None)
+        return self._fail_older_than_grace(study, lambda t: t.system_attrs.get(HEARTBEAT_ATTR))
+
+    def _fail_older_than_grace(self, study, last_beat) -> list[int]:
+        """Fail and retry the running trials whose ``last_beat(trial)`` (else, with no
+        beat, their start) is older than the grace period."""
         failed = []
         now = time.time()
         for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-            last = trial.system_attrs.get(HEARTBEAT_ATTR)
+            if self.native and trial.system_attrs.get(BEATEN_ATTR):
+                continue  # it has a native heartbeat: Optuna's to judge
+            last = last_beat(trial)
             if last is None:
                 last = trial.datetime_start.timestamp() if trial.datetime_start else now
             if now - float(last) <= self.grace:
