@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -268,9 +269,11 @@ def test_a_trial_whose_worker_died_before_its_first_heartbeat_is_failed_and_retr
     )
     assert heartbeat.native
     study, _ = open_study("s", storage, "minimize", {}, seed=0)
-    dead = study.ask()  # never beats
+    with warnings.catch_warnings():  # Optuna's note that heartbeats are for optimize()
+        warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed")
+        dead = study.ask()  # never beats
+        live = study.ask()
     dead.suggest_float("x", 0, 1)
-    live = study.ask()
     live.suggest_float("x", 0, 1)
     heartbeat.beat(live._trial_id)
     assert heartbeat.fail_stale(study) == []  # not past the grace period yet
