@@ -243,16 +243,19 @@ def find_vecnormalize(model_path: str | Path) -> Path | None:
 EVAL_BATCH = 64
 
 
-def make_eval_env(cfg, n_episodes: int, training_backend: str = "auto") -> VecEnv:
+def make_eval_env(
+    cfg, n_episodes: int, training_backend: str = "auto", stats_path: Path | None = None
+) -> VecEnv:
     """The env a training run evaluates on: one instance per eval episode, up to
     :data:`EVAL_BATCH` (on the native vector env they run as one batch), normalised as
-    ``cfg`` trains, frozen. A run that chose a Python backend (``dummy``, ``subproc``)
+    ``cfg`` trains, frozen (at the statistics in ``stats_path`` if given; a training run
+    copies its own in). A run that chose a Python backend (``dummy``, ``subproc``)
     evaluates on ``dummy``."""
     backend = "auto" if training_backend in ("auto", "native") else "dummy"
     n = max(1, min(n_episodes, EVAL_BATCH))
     env = make_vec_env(cfg.env_id, n, None, cfg.env_kwargs, cfg.env_wrappers, backend)
     if cfg.normalize:
-        env = wrap_vecnormalize(env, cfg.normalize_kwargs, None, training=False)
+        env = wrap_vecnormalize(env, cfg.normalize_kwargs, stats_path, training=False)
     return env
 
 

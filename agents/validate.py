@@ -27,7 +27,7 @@ import numpy as np
 
 from .callbacks import evaluate_on_seeds
 from .config import config_from_entry
-from .envs import EVAL_BATCH, find_vecnormalize, make_vec_env, wrap_vecnormalize
+from .envs import find_vecnormalize, make_eval_env
 from .policies import check_model_files, load_model, model_file, read_model_config
 from .scenarios import BENCHMARK_SEED_START, VALIDATION_SEED_START
 from .stats import mean_ci, paired_difference, paired_relative_difference
@@ -38,17 +38,14 @@ DEFAULT_EPISODES = 256
 TERMS = ("mae_position", "mae_payload", "peak_force")
 
 
-def _env_of(model_path: Path, config: dict, n_envs: int):
-    """The model's training env (its ``config.yml``), normalisation frozen at the model's
-    statistics, ``n_envs`` instances."""
+def _env_of(model_path: Path, config: dict, episodes: int):
+    """The training-time evaluation env of the model's run (its ``config.yml``), its
+    normalisation frozen at the model's statistics."""
     if not config.get("env_id") or not config.get("hyperparams"):
         raise ValueError(f"{str(model_path)!r} has no run config.yml (env_id, hyperparams)")
     source = f"the config.yml of {model_path}"
     cfg = config_from_entry(config.get("algo", ""), config["env_id"], source, config["hyperparams"])
-    venv = make_vec_env(cfg.env_id, n_envs, None, cfg.env_kwargs, cfg.env_wrappers)
-    if not cfg.normalize:
-        return venv
-    return wrap_vecnormalize(venv, cfg.normalize_kwargs, find_vecnormalize(model_path), False)
+    return make_eval_env(cfg, episodes, stats_path=find_vecnormalize(model_path))
 
 
 def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
@@ -64,7 +61,7 @@ def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
             f"seeds {start}..{start + episodes - 1} reach the benchmark's (from "
             f"{BENCHMARK_SEED_START}): validation must not choose on the held-out seeds"
         )
-    venv = _env_of(path, config, min(episodes, EVAL_BATCH))
+    venv = _env_of(path, config, episodes)
     try:
         model = load_model(path, config).model
         returns, _, rows = evaluate_on_seeds(model, venv, range(start, start + episodes))

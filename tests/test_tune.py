@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -29,6 +28,7 @@ from agents.tuning.study import (
     HEARTBEAT_ATTR,
     StudyConfigMismatch,
     StudyOptions,
+    _quiet_experimental,
     open_storage,
     open_study,
     run_worker,
@@ -234,6 +234,16 @@ def test_an_error_fails_the_batch_and_is_raised(tmp_path):
     assert _states(study) == {"FAIL": 2}
 
 
+def _assert_failed_and_retried(study, dead, live) -> None:
+    """``dead`` is failed and queued again with its parameters; ``live`` still runs."""
+    trials = study.get_trials()
+    assert trials[dead.number].state == TrialState.FAIL
+    assert trials[live.number].state == TrialState.RUNNING
+    retry = trials[-1]
+    assert retry.state == TrialState.WAITING and retry.params == trials[dead.number].params
+    assert retry.system_attrs["failed_trial"] == dead.number
+
+
 def test_journal_storage_heartbeats_fail_and_retry_a_dead_workers_trial(tmp_path):
     """Optuna's journal storage has no heartbeat: the fallback keeps it in a system attribute."""
     storage, heartbeat = open_storage(
@@ -251,12 +261,7 @@ def test_journal_storage_heartbeats_fail_and_retry_a_dead_workers_trial(tmp_path
     storage.set_trial_system_attr(dead._trial_id, HEARTBEAT_ATTR, time.time() - 10)
     heartbeat.beat(live._trial_id)
     assert heartbeat.fail_stale(study) == [dead.number]
-    trials = study.get_trials()
-    assert trials[dead.number].state == TrialState.FAIL
-    assert trials[live.number].state == TrialState.RUNNING
-    retry = trials[-1]
-    assert retry.state == TrialState.WAITING and retry.params == trials[dead.number].params
-    assert retry.system_attrs["failed_trial"] == dead.number
+    _assert_failed_and_retried(study, dead, live)
     assert heartbeat.fail_stale(study) == []
 
 
@@ -269,8 +274,7 @@ def test_a_trial_whose_worker_died_before_its_first_heartbeat_is_failed_and_retr
     )
     assert heartbeat.native
     study, _ = open_study("s", storage, "minimize", {}, seed=0)
-    with warnings.catch_warnings():  # Optuna's note that heartbeats are for optimize()
-        warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed")
+    with _quiet_experimental():  # as the worker asks
         dead = study.ask()  # never beats
         live = study.ask()
     dead.suggest_float("x", 0, 1)
@@ -280,11 +284,7 @@ def test_a_trial_whose_worker_died_before_its_first_heartbeat_is_failed_and_retr
     time.sleep(2.5)
     heartbeat.beat(live._trial_id)
     assert heartbeat.fail_stale(study) == [dead.number]
-    trials = study.get_trials()
-    assert trials[dead.number].state == TrialState.FAIL
-    assert trials[live.number].state == TrialState.RUNNING
-    retry = trials[-1]
-    assert retry.state == TrialState.WAITING and retry.params == trials[dead.number].params
+    _assert_failed_and_retried(study, dead, live)
     assert heartbeat.fail_stale(study) == []
 
 

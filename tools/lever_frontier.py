@@ -132,16 +132,17 @@ class ScheduleRunner:
         spec = self.env.tuning
         gains = np.tile(self.table3, (self.num_envs, 1)) if gains is None else gains
         start = np.zeros(self.num_envs, bool) if nsstc_start is None else nsstc_start
+        later = dict(zip(GAINS, gains.T))
+        first = dict(zip(GAINS, np.where(start[:, None], self.table3, gains).T))
         steps = [0]
 
         def predict(obs):
             t = steps[0] * CONTROL_PERIOD
             steps[0] += 1
             blend = np.array([np.interp(t, KNOTS, row) for row in schedules])
-            now = np.where(start[:, None], self.table3, gains) if t == 0.0 else gains
-            blend = np.where(start, 0.0, blend) if t == 0.0 else blend
-            fixed = {g: now[:, j] for j, g in enumerate(GAINS)}
-            return spec.normalized({**fixed, "surface_blend": blend})
+            if t == 0.0:  # the nsstc_start rows run NSSTC alone over the first step
+                return spec.normalized({**first, "surface_blend": np.where(start, 0.0, blend)})
+            return spec.normalized({**later, "surface_blend": blend})
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
         return record
