@@ -384,7 +384,9 @@ def test_a_killed_workers_trial_is_failed_by_heartbeat_and_rerun(tmp_path):
             running = _load(storage).get_trials(states=(TrialState.RUNNING,))
         except KeyError:  # study not created yet
             continue
-        if running:
+        # Wait for sampled trials: one killed between its creation and its sampling has
+        # no parameters to rerun (it is failed and retried with fresh ones).
+        if running and all(t.params for t in running):
             break
     assert running, "the victim never started a trial"
     killed = sorted(t.number for t in running)
