@@ -52,7 +52,12 @@ __all__ = [
 
 #: Episode cost columns: ``column -> crane_gym.costs`` preset (the envs' rewards are
 #: these costs per second, so they compare every policy on what the agents optimise).
-COST_COLUMNS = {"cost_paper": "paper", "cost_tracking": "tracking", "cost_motion": "motion"}
+COST_COLUMNS = {
+    "cost_paper": "paper",
+    "cost_tracking": "tracking",
+    "cost_motion": "motion",
+    "cost_positioning": "positioning",
+}
 #: Per-episode metric columns, in output order (from ``crane_gym.metrics`` and
 #: ``crane_gym.costs``).
 METRIC_COLUMNS = (

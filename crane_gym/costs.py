@@ -32,7 +32,12 @@ Presets (:data:`PRESETS`):
   position error and the payload sway as MAE, and the episode's peak force, equally
   weighted, each over its Table 3 NSSTC value on the paper cases (the same
   calibration as ``"paper"``). Faster motion alone raises the sway and the force
-  peak, so the preset prices all three; it is the gain-schedule agent's reward.
+  peak, so the preset prices all three.
+* ``"positioning"``: the ``"motion"`` terms and scales with the position error
+  weighted as the other two together (:data:`POSITIONING_WEIGHTS`): the lever
+  target asks for a position error well below Table 3's at a payload sway and force
+  peak no higher, which equal weights do not rank first; it is the gain-schedule
+  agent's reward.
 
 Every preset adds ``terminated`` and ``unfinished`` (scale 1), half of the stop penalty
 each: an episode that hits a constraint costs between half the penalty (a stop at
@@ -61,6 +66,8 @@ __all__ = [
     "PAPER_SCALES",
     "MOTION",
     "MOTION_TERMS",
+    "POSITIONING",
+    "POSITIONING_WEIGHTS",
     "PAPER_TERMS",
     "PRESETS",
     "SCALED_TERMS",
@@ -234,9 +241,12 @@ def _tracking() -> CostPreset:
 PAPER_STOP_PENALTY = 10.0
 
 
-def _table3_preset(name: str, terms: tuple[str, ...], description: str) -> CostPreset:
-    """``terms`` equally weighted, each over its Table 3 scale, with the stop penalty."""
-    weights = {k: 1.0 / len(terms) for k in terms}
+def _table3_preset(
+    name: str, terms: tuple[str, ...], description: str, weights=None
+) -> CostPreset:
+    """``terms`` equally weighted (or by ``weights``), each over its Table 3 scale, with
+    the stop penalty."""
+    weights = weights or {k: 1.0 / len(terms) for k in terms}
     return CostPreset(
         name,
         weights={**weights, **_stop_weights(PAPER_STOP_PENALTY)},
@@ -263,11 +273,27 @@ def _motion() -> CostPreset:
     )
 
 
+#: The ``"positioning"`` weights: a share of position error is worth two of the others.
+POSITIONING_WEIGHTS = {"mae_position": 0.5, "mae_payload": 0.25, "peak_force": 0.25}
+
+
+def _positioning() -> CostPreset:
+    return _table3_preset(
+        "positioning",
+        MOTION_TERMS,
+        "the motion terms with the position error weighted as the other two together: "
+        "position MAE 1/2, payload MAE and peak force 1/4 each, each over its Table 3 "
+        "NSSTC value on the paper cases",
+        weights=POSITIONING_WEIGHTS,
+    )
+
+
 TRACKING = _tracking()
 PAPER = _paper()
 MOTION = _motion()
+POSITIONING = _positioning()
 #: The named presets.
-PRESETS: dict[str, CostPreset] = {p.name: p for p in (TRACKING, PAPER, MOTION)}
+PRESETS: dict[str, CostPreset] = {p.name: p for p in (TRACKING, PAPER, MOTION, POSITIONING)}
 
 #: What :func:`resolve_cost` accepts: a preset name, a preset, or ``metrics -> float``.
 CostLike = str | CostPreset | Callable[[Mapping[str, float]], float]

@@ -10,6 +10,8 @@
 * ``"paper"``: :data:`crane_gym.costs.PAPER` accrued per second (:class:`PresetReward`);
 * ``"motion"``: :data:`crane_gym.costs.MOTION` (position error, payload sway, peak
   force) accrued the same way;
+* ``"positioning"``: :data:`crane_gym.costs.POSITIONING` (the same terms, the position
+  error weighted as the other two together) accrued the same way;
 * a :class:`~crane_gym.costs.CostPreset` whose terms can be accrued substep by
   substep (:data:`ACCRUED_TERMS`), e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``
   for a controller without a sliding variable, or :data:`crane_gym.costs.TRACKING`
@@ -51,7 +53,7 @@ __all__ = [
 ]
 
 #: The named rewards (``"tracking"`` is the crane's own; the others are cost presets).
-REWARD_NAMES = ("tracking", "paper", "motion")
+REWARD_NAMES = ("tracking", "paper", "motion", "positioning")
 #: Measured terms accrued substep by substep: the signal and its power (``mae_*``: 1,
 #: ``mse_*``: 2). ``force_variation_rate`` accrues ``|F_k - F_{k-1}|``; ``peak_force`` the
 #: rise of the episode's peak ``|F|`` in each step; the stop terms ``terminated`` and
