@@ -7,8 +7,9 @@
 * ``schedule`` (the extended tuner: the lever agent): on :data:`LEVER_SCENARIOS`, a
   position MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (the paired mean
   difference over nsstc's mean), a significantly lower payload MAE, a peak force not
-  significantly larger, and a motion cost significantly below ``nsstc-tuned-schedule``'s (the
-  scenario's best fixed gains and F blend on the motion cost, its own reward).
+  significantly larger, and a cost on its own reward (:data:`LEVER_REWARD`) significantly
+  below ``nsstc-tuned-schedule``'s (the scenario's best fixed gains and F blend on that
+  cost).
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
   condition where it is significantly worse than nsstc on position or payload MAE by
   more than :data:`OFF_DISTRIBUTION_TOLERANCE` (the paired mean difference over
@@ -26,6 +27,7 @@ __all__ = [
     "OFF_DISTRIBUTION_TOLERANCE",
     "LEVER_COST",
     "LEVER_POSITION_GAIN",
+    "LEVER_REWARD",
     "LEVER_SCENARIOS",
     "TUNED_REFERENCE",
     "TUNED_SCHEDULE_REFERENCE",
@@ -40,8 +42,10 @@ __all__ = [
 TUNED_REFERENCE = "nsstc-tuned"
 TUNED_SCHEDULE_REFERENCE = "nsstc-tuned-schedule"
 LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
-#: The lever agent's reward, on which it must beat the best fixed gains.
-LEVER_COST = "cost_motion"
+#: The lever agent's reward (its entry in agents/hyperparams/sac.yml; a test pins it),
+#: on which it must beat the best fixed gains, and that cost's benchmark column.
+LEVER_REWARD = "positioning"
+LEVER_COST = f"cost_{LEVER_REWARD}"
 #: Position MAE the lever agent must remove, as a share of nsstc's mean.
 LEVER_POSITION_GAIN = 0.20
 OFF_DISTRIBUTION_METRICS = ("mae_position", "mae_payload")
@@ -57,6 +61,7 @@ _WORDS = {
     "cost_paper": "paper cost",
     "cost_tracking": "tracking cost",
     "cost_motion": "motion cost",
+    "cost_positioning": "positioning cost",
 }
 
 

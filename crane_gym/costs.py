@@ -33,11 +33,21 @@ Presets (:data:`PRESETS`):
   weighted, each over its Table 3 NSSTC value on the paper cases (the same
   calibration as ``"paper"``). Faster motion alone raises the sway and the force
   peak, so the preset prices all three.
-* ``"positioning"``: the ``"motion"`` terms and scales with the position error
-  weighted as the other two together (:data:`POSITIONING_WEIGHTS`): the lever
-  target asks for a position error well below Table 3's at a payload sway and force
-  peak no higher, which equal weights do not rank first; it is the gain-schedule
-  agent's reward.
+* ``"positioning"``: what the lever target asks for (:data:`POSITIONING_WEIGHTS`): a
+  position error well below the baseline's, at a payload sway and a force peak no
+  higher. The position and payload MAE are priced as in ``"motion"`` (position twice
+  as heavily), and the payload sway and the peak force above the baseline's on the
+  same draw (:data:`EXCESS_TERMS`) four times as heavily as the position error. A
+  peak below the baseline's earns nothing: under ``"motion"`` a gentler initial kick
+  on the random starts of the training mixture was worth as much as a faster
+  approach. It is the gain-schedule agent's reward; the excess terms need the
+  baseline's metrics (:func:`excess_metrics`), so in an env it needs
+  ``baseline_subtracted=True``.
+
+Excess terms (:data:`EXCESS_TERMS`) compare an episode with the baseline's on the same
+draw: ``mae_payload_excess = max(0, I - I_b) / T`` with ``I = T * mae_payload`` the
+integral of ``|payload sway|`` over the episode (``T`` its duration), and
+``peak_force_excess = max(0, peak_force - peak_force_b)``.
 
 Every preset adds ``terminated`` and ``unfinished`` (scale 1), half of the stop penalty
 each: an episode that hits a constraint costs between half the penalty (a stop at
@@ -62,6 +72,8 @@ from .reward import QuadraticCost
 
 __all__ = [
     "DERIVED_TERMS",
+    "EXCESS_OF",
+    "EXCESS_TERMS",
     "PAPER",
     "PAPER_SCALES",
     "MOTION",
@@ -76,6 +88,8 @@ __all__ = [
     "CostPreset",
     "cost_metrics",
     "episode_cost",
+    "excess_metrics",
+    "needs_baseline",
     "resolve_cost",
 ]
 
@@ -92,6 +106,10 @@ PAPER_TERMS = (
 )
 #: The terms of the ``"motion"`` preset.
 MOTION_TERMS = ("mae_position", "mae_payload", "peak_force")
+#: Terms against the baseline's episode on the same draw (:func:`excess_metrics`), and
+#: the metric each is the excess of.
+EXCESS_TERMS = ("mae_payload_excess", "peak_force_excess")
+EXCESS_OF = {"mae_payload_excess": "mae_payload", "peak_force_excess": "peak_force"}
 #: Every term with a Table 3 scale in :data:`PAPER_SCALES`.
 SCALED_TERMS = (*PAPER_TERMS, *(t for t in MOTION_TERMS if t not in PAPER_TERMS))
 
@@ -244,13 +262,14 @@ PAPER_STOP_PENALTY = 10.0
 def _table3_preset(
     name: str, terms: tuple[str, ...], description: str, weights=None
 ) -> CostPreset:
-    """``terms`` equally weighted (or by ``weights``), each over its Table 3 scale, with
-    the stop penalty."""
+    """``terms`` equally weighted (or by ``weights``), each over its Table 3 scale (an
+    excess term over its metric's), with the stop penalty."""
     weights = weights or {k: 1.0 / len(terms) for k in terms}
+    excess_scales = {t: PAPER_SCALES[m] for t, m in EXCESS_OF.items()}
     return CostPreset(
         name,
         weights={**weights, **_stop_weights(PAPER_STOP_PENALTY)},
-        scales={**PAPER_SCALES, **_STOP_SCALES},
+        scales={**PAPER_SCALES, **excess_scales, **_STOP_SCALES},
         description=description,
     )
 
@@ -273,17 +292,24 @@ def _motion() -> CostPreset:
     )
 
 
-#: The ``"positioning"`` weights: a share of position error is worth two of the others.
-POSITIONING_WEIGHTS = {"mae_position": 0.5, "mae_payload": 0.25, "peak_force": 0.25}
+#: The ``"positioning"`` weights: a share of position error is worth two of payload
+#: sway; a share of payload sway or force peak above the baseline's costs four of
+#: position error.
+POSITIONING_WEIGHTS = {
+    "mae_position": 0.5,
+    "mae_payload": 0.25,
+    "mae_payload_excess": 2.0,
+    "peak_force_excess": 2.0,
+}
 
 
 def _positioning() -> CostPreset:
     return _table3_preset(
         "positioning",
-        MOTION_TERMS,
-        "the motion terms with the position error weighted as the other two together: "
-        "position MAE 1/2, payload MAE and peak force 1/4 each, each over its Table 3 "
-        "NSSTC value on the paper cases",
+        tuple(POSITIONING_WEIGHTS),
+        "position MAE 1/2 and payload MAE 1/4, and the payload MAE and peak force above "
+        "the baseline's on the same draw 2 each, each over its Table 3 NSSTC value on "
+        "the paper cases",
         weights=POSITIONING_WEIGHTS,
     )
 
@@ -335,6 +361,25 @@ def cost_metrics(traj: Trajectory, horizon: float | None = None) -> dict[str, fl
     tv = out["force_total_variation"]
     out["force_variation_rate"] = tv / duration if duration > 0 else 0.0
     return out
+
+
+def needs_baseline(cost: CostLike) -> bool:
+    """Whether ``cost`` weighs a term of :data:`EXCESS_TERMS` (it then needs the metrics
+    of :func:`excess_metrics`)."""
+    if isinstance(cost, str):
+        cost = resolve_cost(cost)
+    return isinstance(cost, CostPreset) and any(t in EXCESS_TERMS for t in cost.terms)
+
+
+def excess_metrics(metrics: Mapping[str, float], baseline: Mapping[str, float]) -> dict:
+    """:data:`EXCESS_TERMS` of an episode's :func:`cost_metrics` over the baseline's on
+    the same draw (see the module doc)."""
+    duration = float(metrics["duration"])
+    own = duration * float(metrics["mae_payload"])
+    base = float(baseline["duration"]) * float(baseline["mae_payload"])
+    payload = max(0.0, own - base) / duration if duration > 0 else 0.0
+    peak = max(0.0, float(metrics["peak_force"]) - float(baseline["peak_force"]))
+    return {"mae_payload_excess": payload, "peak_force_excess": peak}
 
 
 def episode_cost(

@@ -11,9 +11,17 @@ import pytest
 from agents.benchmark import PRESETS, TUNED_DIR, run_benchmark
 from agents.policies import PolicySpec, load_policy_spec, load_scenario_policy
 from agents.report import markdown_tables
-from agents.results import METRIC_COLUMNS, NO_DIFFERENCE, PAIRED_METRICS, WORSE, BenchmarkResult
+from agents.results import (
+    COST_COLUMNS,
+    METRIC_COLUMNS,
+    NO_DIFFERENCE,
+    PAIRED_METRICS,
+    WORSE,
+    BenchmarkResult,
+)
 from agents.scenarios import OFF_DISTRIBUTION, benchmark_scenario, get_scenario
 from agents.verdicts import (
+    LEVER_COST,
     OFF_DISTRIBUTION_TOLERANCE,
     named_agent_verdicts,
     off_distribution_fails,
@@ -78,19 +86,19 @@ def test_rows_have_every_cost_and_xi_only_with_a_sliding_surface(tmp_path):
     result = run_benchmark(_specs("nsstc", "lqr"), [get_scenario("paper-zero")], episodes=2,
                            duration=SHORT, progress=False)  # fmt: skip
     for row in result.rows:
-        assert row["cost_paper"] > 0 and row["cost_tracking"] > 0 and row["cost_motion"] > 0
+        assert all(row[column] > 0 for column in COST_COLUMNS)
         assert math.isnan(row["mae_xi"]) == (row["policy"] == "lqr")
     nsstc = next(r for r in result.rows if r["policy"] == "nsstc")
     assert not nsstc["terminated"]
     assert nsstc["cost_tracking"] == pytest.approx(
         episode_cost("tracking", {**nsstc, "unfinished": 0.0})
     )
-    assert nsstc["cost_motion"] == pytest.approx(
-        episode_cost("motion", {**nsstc, "unfinished": 0.0})
-    )
+    for column, preset in COST_COLUMNS.items():
+        assert nsstc[column] == pytest.approx(episode_cost(preset, {**nsstc, "unfinished": 0.0}))
     table = markdown_tables(result).split("Settling time")[0]
     for header in ("MSE θh [rad²]", "MAE ξ [-]", "MSE ξ [-]", "cost paper [-]",
-                   "cost tracking [-]", "cost motion [-]", "TV(F) [N]", "peak F [N]"):  # fmt: skip
+                   "cost tracking [-]", "cost motion [-]", "cost positioning [-]", "TV(F) [N]",
+                   "peak F [N]"):  # fmt: skip
         assert header in table
     lqr = next(line for line in table.splitlines() if line.startswith("| lqr |"))
     assert " | - | - | " in lqr  # its two xi cells
@@ -183,7 +191,7 @@ def test_tuning_verdict_meets_and_states_the_trade_off():
 
 
 def test_lever_verdict_needs_every_criterion():
-    factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, "cost_motion": 0.8}}
+    factors = {AGENT: {"mae_position": 0.75, "mae_payload": 0.8, LEVER_COST: 0.8}}
     result = _as(_synthetic(factors=factors), "schedule")
     lines = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "does not meet" in lines[0] and "no nsstc-tuned-schedule on paper-zero" in lines[0]

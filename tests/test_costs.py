@@ -15,6 +15,7 @@ from crane_gym.costs import (
     PAPER,
     PAPER_SCALES,
     PAPER_TERMS,
+    POSITIONING,
     PRESETS,
     SCALED_TERMS,
     TRACKING,
@@ -115,6 +116,19 @@ def test_motion_cost_by_hand():
     )
 
 
+def test_positioning_cost_by_hand():
+    """The motion terms and scales, the position error weighted as the other two."""
+    traj = _trajectory()
+    m = cost_metrics(traj)
+    share = {k: m[k] / PAPER_SCALES[k] for k in MOTION_TERMS}
+    by_hand = share["mae_position"] / 2 + (share["mae_payload"] + share["peak_force"]) / 4
+    assert episode_cost("positioning", traj) == pytest.approx(by_hand, rel=1e-12)
+    assert POSITIONING.terms == MOTION.terms
+    assert {k: POSITIONING.scales[k] for k in POSITIONING.terms} == {
+        k: MOTION.scales[k] for k in MOTION.terms
+    }
+
+
 def test_a_stop_costs_more_the_earlier_it_comes():
     horizon = 1.0
     early = _trajectory(n=200, terminated=True)  # 0.2 s of a 1 s episode
@@ -175,7 +189,7 @@ def test_bad_presets_are_refused(weights, scales, match):
 
 
 def test_presets_are_frozen_data():
-    assert set(PRESETS) == {"paper", "tracking", "motion"}
+    assert set(PRESETS) == {"paper", "tracking", "motion", "positioning"}
     with pytest.raises(TypeError):
         PAPER.weights["mae_xi"] = 2.0
     assert PAPER.to_dict()["weights"]["mae_position"] == pytest.approx(1 / 6)
@@ -187,7 +201,7 @@ def test_a_callable_is_accepted_where_a_preset_is():
         2 * np.mean(np.abs(traj.position_error))
     )
     assert episode_cost("paper", cost_metrics(traj)) == episode_cost("paper", traj)
-    presets = r"\['motion', 'paper', 'tracking'\]"
+    presets = r"\['motion', 'paper', 'positioning', 'tracking'\]"
     with pytest.raises(ValueError, match=r"unknown cost 'nope'; presets: " + presets):
         resolve_cost("nope")
     with pytest.raises(ValueError, match="must be a preset name"):

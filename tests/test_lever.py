@@ -105,6 +105,58 @@ def test_a_step_pays_for_the_force_peak_it_makes():
     assert sum(r == 0.0 for r in rewards) > len(rewards) // 2  # no new peak, no charge
 
 
+def _excess_case_actions(k):
+    """Fast gains and the designed F early (a larger peak and sway than NSSTC's), then
+    Table 3's slow end of the ranges: the running excess grows, then shrinks."""
+    return np.full(7, 0.9 if k < 4 else -0.9, dtype=np.float32)
+
+
+def test_positioning_return_is_its_cost_over_the_twins_on_the_1khz_records():
+    """The excess terms accrue to the episode's excess over the baseline twin: the
+    return is -H times the positioning cost of the episode (its excess metrics over
+    NSSTC's episode on the same draw) minus NSSTC's own (no excess)."""
+    horizon = 3.0
+    kwargs = {"episode_duration": horizon, "control_period": 0.25}
+    env = gym.make(
+        "DPCraneGainSchedule-v0", reward="positioning", baseline_subtracted=True, **kwargs
+    )
+    total, traj, terminated = _scalar_episode(env, _excess_case_actions, NONZERO, seed=3)
+    assert not terminated
+    alone = gym.make("DPCraneGainSchedule-v0", reward="motion", **kwargs)
+    neutral = alone.unwrapped.default_action
+    _, base_traj, _ = _scalar_episode(alone, lambda k: neutral, NONZERO, seed=3)
+    mine, base = costs.cost_metrics(traj, horizon), costs.cost_metrics(base_traj, horizon)
+    excess = costs.excess_metrics(mine, base)
+    assert excess["peak_force_excess"] > 0 and excess["mae_payload_excess"] > 0
+    assert costs.excess_metrics(base, base) == {t: 0.0 for t in costs.EXCESS_TERMS}
+    cost = costs.episode_cost("positioning", {**mine, **excess})
+    base_cost = costs.episode_cost("positioning", {**base, **costs.excess_metrics(base, base)})
+    assert total == pytest.approx(-horizon * (cost - base_cost), rel=1e-9)
+
+
+def test_positioning_on_the_vector_env_equals_the_scalar_env():
+    kwargs = {"reward": "positioning", "baseline_subtracted": True, "episode_duration": 2.0,
+              "control_period": 0.25, "scenario": "mismatch"}  # fmt: skip
+    vec = _vector("DPCraneGainSchedule-v0", 2, **kwargs)
+    vec.reset(seed=[5, 6])
+    rows = []
+    for k in range(8):
+        _, r, _, _, _ = vec.step(np.stack([_excess_case_actions(k), -_excess_case_actions(k)]))
+        rows.append(r)
+    for i, (seed, sign) in enumerate(((5, 1.0), (6, -1.0))):
+        env = gym.make("DPCraneGainSchedule-v0", **kwargs)
+        env.reset(seed=seed)
+        scalar = [env.step(sign * _excess_case_actions(k))[1] for k in range(8)]
+        np.testing.assert_allclose([row[i] for row in rows], scalar, rtol=1e-10, atol=1e-12)
+
+
+def test_a_reward_priced_over_the_baseline_needs_the_twin():
+    with pytest.raises(ValueError, match="pass baseline_subtracted=True"):
+        gym.make("DPCraneGainSchedule-v0", reward="positioning")
+    with pytest.raises(ValueError, match="pass baseline_subtracted=True"):
+        _vector("DPCraneGainSchedule-v0", 2, reward="positioning")
+
+
 def test_every_episode_pays_its_own_force_peak():
     """The running peak restarts with the episode: the same episode twice returns the
     same, each -H times its own motion cost."""
@@ -215,6 +267,7 @@ NEUTRAL_CASES = [
     ("DPCraneResidual-v0", {"residual": "reference", "reward": "paper"}),
     ("DPCraneResidual-v0", {"residual": "switching"}),
     ("DPCraneTuning-v0", {"tunables": ("theta", "lambda2", "surface_blend")}),
+    ("DPCraneTuning-v0", {"tunables": ("lambda1", "surface_blend"), "reward": "positioning"}),
 ]
 
 
@@ -535,7 +588,7 @@ def test_the_frontier_score_penalises_payload_and_peak_only_past_their_bounds():
     assert np.argmin(score) == 3
 
 
-def test_the_full_frontier_score_prices_the_motion_cost_and_misses_only_past_the_criteria():
+def test_the_full_frontier_score_prices_the_agents_cost_and_misses_only_past_the_criteria():
     from tools import lever_frontier as lf
 
     gain = -(lf.LEVER_POSITION_GAIN + lf.POSITION_MARGIN)
@@ -544,9 +597,9 @@ def test_the_full_frontier_score_prices_the_motion_cost_and_misses_only_past_the
         "mae_payload": np.array([-0.05, -0.05, 0.0, -0.05, -0.05]),
         "peak_force": np.array([-0.2, 0.0, 0.0, 0.1, -0.2]),
     }
-    motion = np.array([-0.03, -0.03, -0.03, -0.03, -0.06])
-    score = lf._full_score(rel, motion)
-    # Beating a bound earns nothing: only the motion cost is left.
+    cost = np.array([-0.03, -0.03, -0.03, -0.03, -0.06])
+    score = lf._full_score(rel, cost)
+    # Beating a bound earns nothing: only the agent's cost is left.
     assert score[0] == pytest.approx(-0.03)
     assert score[1] == pytest.approx(-0.03 + lf.PENALTY * 0.05)
     assert score[2] == pytest.approx(-0.03 + lf.PENALTY * lf.PAYLOAD_MARGIN)
@@ -555,7 +608,7 @@ def test_the_full_frontier_score_prices_the_motion_cost_and_misses_only_past_the
     assert np.argmin(score) == 4
 
 
-def test_the_full_frontier_holds_criteria_to_nsstc_and_motion_to_the_tuned_gains(monkeypatch):
+def test_the_full_frontier_holds_criteria_to_nsstc_and_its_cost_to_the_tuned_gains(monkeypatch):
     """Each row's metrics are its theta, so a swapped reference row shows in the result."""
     from tools import lever_frontier as lf
 
@@ -576,20 +629,24 @@ def test_the_full_frontier_holds_criteria_to_nsstc_and_motion_to_the_tuned_gains
     cells = lf.evaluate("paper-nonzero", found, lf.Search(eval_seeds=12), "full")
     for m in lf.CRITERIA:  # 2 against NSSTC's 3
         assert cells[m]["relative"].mean == pytest.approx(2.0 / 3.0 - 1.0)
-    assert cells["cost_motion"]["relative"].mean == pytest.approx(2.0 / 4.0 - 1.0)
+    assert cells[lf.LEVER_COST]["relative"].mean == pytest.approx(2.0 / 4.0 - 1.0)
     assert set(lf.evaluate("paper-nonzero", found, lf.Search(eval_seeds=12), "blend")) == set(
         lf.CRITERIA
     )
 
 
-def test_the_frontier_runs_at_the_shipped_agents_step():
+def test_the_frontier_runs_at_the_shipped_agents_step_on_its_reward():
     import yaml
 
+    from agents.tuning.report import CAMPAIGNS
     from tools import lever_frontier as lf
 
     hyperparams = yaml.safe_load((lf.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
     entry = hyperparams["DPCraneGainSchedule-v0"]
     assert entry["env_kwargs"]["control_period"] == lf.CONTROL_PERIOD
+    # The verdict, the frontier and the yardstick's tuning all price the agent's reward.
+    assert entry["env_kwargs"]["reward"] == lf.LEVER_REWARD == CAMPAIGNS["lever"].cost
+    assert lf.LEVER_COST == f"cost_{lf.LEVER_REWARD}"
 
 
 def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_gains():
@@ -627,5 +684,5 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     tuned = episode_metrics(record.trajectory(0))
     for name in lf.CRITERIA:
         assert m[name][0] == pytest.approx(tuned[name], rel=1e-9)
-    motion = costs.episode_cost("motion", record.trajectory(0), alone.episode_duration)
-    assert m["cost_motion"][0] == pytest.approx(motion, rel=1e-9)
+    cost = costs.episode_cost(lf.LEVER_REWARD, record.trajectory(0), alone.episode_duration)
+    assert m[lf.LEVER_COST][0] == pytest.approx(cost, rel=1e-9)

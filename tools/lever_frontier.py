@@ -2,10 +2,11 @@
 
 The gain-schedule agent's target (``agents.verdicts``) asks for a position MAE at
 least 20 % below Table 3's NSSTC, a lower payload MAE and no larger peak force, on
-``paper-zero``, ``paper-nonzero`` and ``mismatch``, and a motion cost below the best
-fixed gains' (``nsstc-tuned-schedule``). Whether a failed target is the learner's
-shortfall or the channel's limit is a question about the channel, so this tool
-searches the channel directly, per scenario, by the cross-entropy method on search
+``paper-zero``, ``paper-nonzero`` and ``mismatch``, and a cost on its own reward
+(``agents.verdicts.LEVER_REWARD``) below the best fixed gains'
+(``nsstc-tuned-schedule``). Whether a failed target is the learner's shortfall or the
+channel's limit is a question about the channel, so this tool searches the channel
+directly, per scenario, by the cross-entropy method on search
 seeds (``TUNE_SEED_START`` onward), in three forms:
 
 * ``blend``: an open-loop schedule of ``surface_blend`` (piecewise linear in time
@@ -14,7 +15,7 @@ seeds (``TUNE_SEED_START`` onward), in three forms:
   peak force above NSSTC's (means over the search seeds);
 * ``full``: the agent's whole channel held open-loop: the six gains at searched
   constants inside the agent's ranges (``ranges="safe"``) and the same
-  ``surface_blend`` schedule; scored by the motion cost over the best fixed gains',
+  ``surface_blend`` schedule; scored by the agent's cost over the best fixed gains',
   with penalties for missing any of the three criteria against NSSTC;
 * ``kick``: ``full`` that starts as NSSTC: over the first agent step Table 3's gains
   and no blend, so the initial force kick, which sets the peak on a step from rest, is
@@ -47,7 +48,13 @@ from agents.results import BETTER, WORSE, verdict_of
 from agents.scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
 from agents.stats import holm, paired_relative_difference, signed_rank_test
 from agents.tuning.presets import load_preset
-from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS, percent_text
+from agents.verdicts import (
+    LEVER_COST,
+    LEVER_POSITION_GAIN,
+    LEVER_REWARD,
+    LEVER_SCENARIOS,
+    percent_text,
+)
 from baselines.nsstc import NSSTC
 from baselines.params import NSSTCParams
 from crane_gym.costs import cost_metrics, episode_cost
@@ -67,9 +74,9 @@ CONTROL_PERIOD = 0.25
 GAINS = ("theta", "gamma", "lambda1", "lambda2", "lambda3", "lambda4")
 TUNABLES = (*GAINS, "surface_blend")
 CRITERIA = ("mae_position", "mae_payload", "peak_force")
-METRICS = (*CRITERIA, "cost_motion")
+METRICS = (*CRITERIA, LEVER_COST)
 CHANNELS = ("blend", "full", "kick")
-#: The channels that search the six gains too and are scored by the motion cost.
+#: The channels that search the six gains too and are scored by the agent's cost.
 GAIN_CHANNELS = ("full", "kick")
 #: The search keeps the payload MAE this share below NSSTC's, to leave room on new seeds.
 PAYLOAD_MARGIN = 0.02
@@ -152,7 +159,7 @@ class ScheduleRunner:
         record = self.run(schedules, seeds, gains, nsstc_start)
         rows = [cost_metrics(record.trajectory(i), self.horizon) for i in range(self.num_envs)]
         for row in rows:
-            row["cost_motion"] = episode_cost("motion", row)
+            row[LEVER_COST] = episode_cost(LEVER_REWARD, row)
         return {m: np.array([r[m] for r in rows]) for m in METRICS}
 
     def close(self) -> None:
@@ -190,15 +197,15 @@ def _score(relative: dict[str, np.ndarray]) -> np.ndarray:
     return relative["mae_position"] + PENALTY * (payload + peak)
 
 
-def _full_score(relative: dict[str, np.ndarray], motion_over_tuned: np.ndarray) -> np.ndarray:
-    """``full``: the motion cost's change over the best fixed gains', plus penalties for
+def _full_score(relative: dict[str, np.ndarray], cost_over_tuned: np.ndarray) -> np.ndarray:
+    """``full``: the agent's cost's change over the best fixed gains', plus penalties for
     a position gain short of the target's (by ``POSITION_MARGIN``), a payload not
     ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
     gain = LEVER_POSITION_GAIN + POSITION_MARGIN
     position = np.maximum(relative["mae_position"] + gain, 0.0)
     payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
     peak = np.maximum(relative["peak_force"], 0.0)
-    return motion_over_tuned + PENALTY * (position + payload + peak)
+    return cost_over_tuned + PENALTY * (position + payload + peak)
 
 
 class _Candidates:
@@ -261,8 +268,8 @@ def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray
             means = {m: v.reshape(-1, n_seeds).mean(axis=1) for m, v in values.items()}
             relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
             if channel in GAIN_CHANNELS:
-                motion = means["cost_motion"][n_refs:] / means["cost_motion"][1] - 1.0
-                score = _full_score(relative, motion)
+                cost = means[LEVER_COST][n_refs:] / means[LEVER_COST][1] - 1.0
+                score = _full_score(relative, cost)
             else:
                 score = _score(relative)
             order = np.argsort(score)
@@ -301,7 +308,7 @@ def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, cha
     mine = {m: v[n_refs * n :] for m, v in values.items()}
     out = {m: _paired(mine[m], values[m][:n], s.seed) for m in CRITERIA}
     if channel in GAIN_CHANNELS:
-        out["cost_motion"] = _paired(mine["cost_motion"], values["cost_motion"][n : 2 * n], s.seed)
+        out[LEVER_COST] = _paired(mine[LEVER_COST], values[LEVER_COST][n : 2 * n], s.seed)
     return out
 
 
@@ -313,7 +320,7 @@ def _verdict(cell: dict, p: float) -> str:
 
 
 def _meets(cells: dict, p: dict) -> bool:
-    """The target's criteria against NSSTC (``agents.verdicts``), and with a motion-cost
+    """The target's criteria against NSSTC (``agents.verdicts``), and with a cost
     cell (the gain channels) its fourth: significantly below the best fixed gains'."""
     position = cells["mae_position"]["relative"]
     ok = (
@@ -322,8 +329,8 @@ def _meets(cells: dict, p: dict) -> bool:
         and _verdict(cells["mae_payload"], p["mae_payload"]) == BETTER
         and _verdict(cells["peak_force"], p["peak_force"]) != WORSE
     )
-    if "cost_motion" in cells:
-        ok = ok and _verdict(cells["cost_motion"], p["cost_motion"]) == BETTER
+    if LEVER_COST in cells:
+        ok = ok and _verdict(cells[LEVER_COST], p[LEVER_COST]) == BETTER
     return ok
 
 
@@ -390,11 +397,12 @@ def _full_intro(s: Search) -> list[str]:
         "The six gains at searched constants inside the agent's ranges "
         f"({ranges}) and the same `surface_blend` schedule, searched by the "
         f"cross-entropy method ({iterations} rounds of {population} candidates, {elites} "
-        "elites), scored by the motion cost over the best fixed gains' "
+        f"elites), scored by the agent's reward, the `{LEVER_REWARD}` cost, over the best "
+        "fixed gains' "
         "(`nsstc-tuned-schedule`, docs/TUNING_LEVER.md) with penalties for a position "
         f"MAE short of {LEVER_POSITION_GAIN + POSITION_MARGIN:.0%} below NSSTC's, a "
         f"payload MAE above {1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak above NSSTC's. "
-        "The motion cost is against the best fixed gains, the other columns against "
+        f"The `{LEVER_REWARD}` cost is against the best fixed gains, the other columns against "
         "NSSTC; the last column applies all four of the target's criteria:",
     ]
 
@@ -418,7 +426,7 @@ def _gain_section(channel: str, results: dict, found: dict, p: dict, s: Search) 
         *intro,
         "",
         "| scenario | position MAE | p | payload MAE | p | peak force | p "
-        "| motion cost vs best fixed gains | p | meets the target |",
+        f"| {LEVER_REWARD} cost vs best fixed gains | p | meets the target |",
         "|---|---|---|---|---|---|---|---|---|---|",
         *_result_rows(results, p, METRICS),
         "",
@@ -443,9 +451,9 @@ def page(results: dict, found: dict, s: Search, seconds: float) -> str:
         "",
         "The gain-schedule agent's target asks for a position MAE at least "
         f"{LEVER_POSITION_GAIN:.0%} below Table 3's NSSTC, a significantly lower payload MAE, "
-        "a peak force not significantly larger, and a motion cost significantly below the "
-        "best fixed gains'. This page asks what its channel reaches without learning: "
-        "open-loop schedules, applied every "
+        f"a peak force not significantly larger, and a cost on its reward (`{LEVER_REWARD}`) "
+        "significantly below the best fixed gains'. This page asks what its channel "
+        "reaches without learning: open-loop schedules, applied every "
         f"{CONTROL_PERIOD * 1000:.0f} ms (the shipped agent's step), searched per "
         "scenario on search seeds from "
         f"{TUNE_SEED_START} ({s.search_seeds} per candidate on the paper cases, "

@@ -71,7 +71,7 @@ DPCraneGainSchedule-v0:
   env_kwargs:
     control_period: 0.25
     scenario: mismatch
-    reward: motion
+    reward: positioning
     baseline_subtracted: true
     observe_plant: true
     observe_progress: true

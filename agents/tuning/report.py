@@ -29,6 +29,7 @@ from crane_gym.costs import PAPER_SCALES_SOURCE, PRESETS
 from .. import stats
 from ..atomic import atomic_write_text
 from ..scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
+from ..verdicts import LEVER_REWARD
 from .evaluate import EpisodeSetup, GainEvaluator
 from .gains import GainStudy, tune_gains
 from .presets import write_preset
@@ -88,10 +89,10 @@ CAMPAIGNS = {
     "lever": Campaign(
         ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"),
         LEVER_SPACES,
-        cost="motion",
+        cost=LEVER_REWARD,
         doc="docs/TUNING_LEVER.md",
         yardstick_for=(
-            "the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `motion` reward)"
+            f"the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `{LEVER_REWARD}` reward)"
         ),
     ),
 }

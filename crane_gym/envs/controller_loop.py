@@ -162,11 +162,18 @@ class LoopOptions:
         """With ``baseline_subtracted``: a copy of this env, made before anything ran
         (the reward object is shared, not copied), that runs the baseline alone in
         lockstep on the same draws (``_shadow_step``)."""
+        if getattr(self._reward_fn, "needs_baseline", False) and not self.baseline_subtracted:
+            raise ValueError(
+                f"reward {getattr(self._reward_fn, 'name', self.reward)!r} prices the excess "
+                "over the baseline on the same draws: pass baseline_subtracted=True"
+            )
         if self.baseline_subtracted:
             twin = copy.deepcopy(self, {id(self.reward): self.reward})
             twin.baseline_subtracted = False
             twin.render_mode = None
             self._twin = twin
+            if self._signals is not None:  # the excess terms are over the twin's
+                self._signals.baseline = twin._signals
 
 
 class ControllerLoopEnv(LoopOptions, gym.Env):

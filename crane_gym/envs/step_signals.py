@@ -10,8 +10,9 @@
 * ``"paper"``: :data:`crane_gym.costs.PAPER` accrued per second (:class:`PresetReward`);
 * ``"motion"``: :data:`crane_gym.costs.MOTION` (position error, payload sway, peak
   force) accrued the same way;
-* ``"positioning"``: :data:`crane_gym.costs.POSITIONING` (the same terms, the position
-  error weighted as the other two together) accrued the same way;
+* ``"positioning"``: :data:`crane_gym.costs.POSITIONING` (position error and payload
+  sway, and the payload sway and force peak above the baseline twin's on the same
+  draw) accrued the same way; it needs ``baseline_subtracted=True``;
 * a :class:`~crane_gym.costs.CostPreset` whose terms can be accrued substep by
   substep (:data:`ACCRUED_TERMS`), e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``
   for a controller without a sliding variable, or :data:`crane_gym.costs.TRACKING`
@@ -30,7 +31,11 @@ the episode (``T`` its duration, ``H`` the horizon ``episode_duration``,
 ``-H * costs.episode_cost(preset, record)``.
 The peak is charged as it grows: a step that raises the episode's peak ``|F|`` from
 ``p`` to ``p'`` pays ``H * w / scale * (p' - p)``, so the charges of an episode add up
-to its peak and a step pays for the peak it makes.
+to its peak and a step pays for the peak it makes. An excess term
+(:data:`crane_gym.costs.EXCESS_TERMS`) is charged the same way, as the running excess
+over the baseline twin grows or shrinks: ``e = max(0, x - x_b)`` of the episode's
+payload-sway integral or peak so far, ``x_b`` the twin's after the same step, so the
+charges add up to the episode's excess.
 """
 
 from __future__ import annotations
@@ -67,10 +72,11 @@ ACCRUED_TERMS = (
     ),
     "force_variation_rate",
     "peak_force",
+    *costs.EXCESS_TERMS,
 )
 STOP_TERMS = ("terminated", "unfinished")
 #: The terms charged once per episode, over the horizon ``H`` (not per second).
-HORIZON_TERMS = (*STOP_TERMS, "peak_force")
+HORIZON_TERMS = (*STOP_TERMS, "peak_force", "peak_force_excess")
 SUMMARY_KEYS = ("xi_start", "mean_reaching", "mean_force", "duration")
 
 
@@ -96,6 +102,11 @@ class StepSignals(NamedTuple):
     horizon: float  # episode_duration [s]
     peak_before: np.ndarray  # (N,) the episode's peak |F| before the step (0 at a start)
     peak_after: np.ndarray  # (N,) ... and after it
+    #: (N, 2) the running excess over the baseline twin of the payload-sway integral
+    #: and of the peak |F| (columns as costs.EXCESS_TERMS) before and after the step
+    #: (0 without a twin)
+    excess_before: np.ndarray | None = None
+    excess_after: np.ndarray | None = None
 
     @property
     def position_error(self) -> np.ndarray:
@@ -136,6 +147,12 @@ class SubstepSignals:
         self.step_previous_force = self.previous_force.copy()
         self.peak_force = np.zeros(n)  # the episode's peak |F| so far
         self.step_peak_before = self.peak_force.copy()
+        self.payload_integral = np.zeros(n)  # the episode's integral of |payload| so far
+        #: The baseline twin's recorder (set by the env with ``baseline_subtracted``):
+        #: the excess is over its running values, which step before these.
+        self.baseline: SubstepSignals | None = None
+        self.excess = np.zeros((n, len(costs.EXCESS_TERMS)))
+        self.step_excess_before = self.excess.copy()
         self.samples = np.zeros(n, dtype=np.int64)
         #: The last step per instance: ``xi`` at its first substep, the means of ``v``
         #: and of the applied force, and its duration [s] (0 before the first step).
@@ -187,6 +204,9 @@ class SubstepSignals:
         self.step_peak_before = self.peak_force.copy()
         step_peak = np.where(active, np.abs(self.force), 0.0).max(axis=1)
         self.peak_force = np.maximum(self.peak_force, step_peak)
+        sway = np.where(active, np.abs(self.state[..., 4]), 0.0).sum(axis=1)
+        self.payload_integral += self.dt * sway
+        self._update_excess()
         rows = np.flatnonzero(counts)
         self.previous_force[rows] = self.force[rows, counts[rows] - 1]
         self.samples += counts
@@ -198,10 +218,21 @@ class SubstepSignals:
             "duration": counts * self.dt,
         }
 
+    def _update_excess(self) -> None:
+        """The running excess over the baseline twin (0 without one)."""
+        self.step_excess_before = self.excess.copy()
+        base = self.baseline
+        if base is None:
+            return
+        self.excess[:, 0] = np.maximum(self.payload_integral - base.payload_integral, 0.0)
+        self.excess[:, 1] = np.maximum(self.peak_force - base.peak_force, 0.0)
+
     def restart(self, mask) -> None:
         """Instances in ``mask`` start an episode: no previous force, no samples."""
         self.previous_force[mask] = np.nan
         self.peak_force[mask] = 0.0
+        self.payload_integral[mask] = 0.0
+        self.excess[mask] = 0.0
         self.samples[mask] = 0
         for value in self.summary.values():
             value[mask] = 0.0
@@ -222,6 +253,8 @@ class SubstepSignals:
             float(horizon),
             self.step_peak_before,
             self.peak_force,
+            self.step_excess_before,
+            self.excess,
         )
 
 
@@ -232,7 +265,9 @@ class PresetReward:
     (signals at the substep's start), ``-w / scale * |F_k - F_{k-1}|`` for
     ``force_variation_rate`` (none at an episode's first substep), per step
     ``-H * w / scale`` times the rise of the episode's peak ``|F|`` for
-    ``peak_force`` and, when a
+    ``peak_force``, the change of the running excess over the baseline twin for an
+    excess term (``-w / scale`` for the payload-sway integral's, ``-H * w / scale`` for
+    the peak's; :attr:`needs_baseline`) and, when a
     constraint ends the episode, ``-H * (w_t / s_t + w_u / s_u * unfinished)`` with
     ``unfinished = 1 - T / H`` clipped to ``[0, 1]`` (``T`` the episode's duration,
     ``H`` its horizon): the stop costs at least what running to the horizon at the
@@ -251,12 +286,17 @@ class PresetReward:
         self.name = preset.name  # plain data only: the env (and its twin) copy and pickle
         self._measured = []  # (StepSignals attribute, power, weight / scale)
         for term in preset.terms:
-            if term.startswith(("mae_", "mse_")):
+            if term.startswith(("mae_", "mse_")) and term not in costs.EXCESS_TERMS:
                 kind, name = term.split("_", 1)
                 power = 1 if kind == "mae" else 2
                 self._measured.append((_SIGNALS.get(name, name), power, coef[term]))
         self._variation = coef.get("force_variation_rate", 0.0)
         self._peak = coef.get("peak_force", 0.0)
+        #: weight / scale per excess column, and which columns are horizon terms.
+        self._excess = np.array([coef.get(t, 0.0) for t in costs.EXCESS_TERMS])
+        self._excess_over_horizon = np.array([t in HORIZON_TERMS for t in costs.EXCESS_TERMS])
+        #: Whether it prices the excess over a baseline twin (``baseline_subtracted``).
+        self.needs_baseline = bool(self._excess.any())
         self._stop = (coef.get("terminated", 0.0), coef.get("unfinished", 0.0))
 
     def __call__(self, s: StepSignals) -> np.ndarray:
@@ -271,6 +311,9 @@ class PresetReward:
             total += self._variation * _force_variation(s)
         if self._peak:
             total += self._peak * s.horizon * (s.peak_after - s.peak_before)
+        if self.needs_baseline:
+            coef = self._excess * np.where(self._excess_over_horizon, s.horizon, 1.0)
+            total += (s.excess_after - s.excess_before) @ coef
         if any(self._stop) and s.terminated.any():
             unfinished = np.clip(1.0 - s.samples * s.dt / s.horizon, 0.0, 1.0)
             stop = s.horizon * (self._stop[0] + self._stop[1] * unfinished)
