@@ -480,6 +480,7 @@ def run_plan(plan: BenchmarkPlan, progress: bool = True) -> BenchmarkResult:
                     result.rows.append(_row(cell, sc, k, seed, traj, ret, reason, horizon))
                     if k == 0:
                         result.examples[(spec.label, sc.name)] = _downsample(traj)
+    add_excess_costs(result)
     return result
 
 
@@ -523,11 +524,40 @@ def run_probes(result: BenchmarkResult) -> list[dict]:
 def episode_costs(metrics: dict) -> dict:
     """The episode cost under each preset of :data:`~agents.results.COST_COLUMNS`, from
     :func:`crane_gym.costs.cost_metrics`. Without a sliding variable its term is 0, as in
-    the envs' rewards (their ``xi`` is 0 without one)."""
+    the envs' rewards (their ``xi`` is 0 without one). A preset with excess terms
+    (``crane_gym.costs.EXCESS_TERMS``) gets its other terms here and the excess over the
+    reference's episode from :func:`add_excess_costs`."""
     from crane_gym.costs import episode_cost
 
     metrics = {"mae_xi": 0.0, **metrics}
-    return {column: episode_cost(name, metrics) for column, name in COST_COLUMNS.items()}
+    return {c: episode_cost(_split(name)[0], metrics) for c, name in COST_COLUMNS.items()}
+
+
+def _split(name: str):
+    """Preset ``name`` as ``(its other terms, its excess terms)``."""
+    from crane_gym.costs import EXCESS_TERMS, PRESETS
+
+    preset = PRESETS[name]
+    own = preset.replace(weights={t: 0.0 for t in preset.terms if t in EXCESS_TERMS})
+    excess = preset.replace(weights={t: 0.0 for t in preset.terms if t not in EXCESS_TERMS})
+    return own, excess
+
+
+def add_excess_costs(result: BenchmarkResult) -> None:
+    """Add to each row's cost of a preset with excess terms the excess of its episode
+    over the reference policy's on the same scenario and seed (NaN where the reference
+    did not run it), as the envs' twin prices it."""
+    from crane_gym.costs import episode_cost, excess_metrics, needs_baseline
+
+    priced = {c: _split(n)[1] for c, n in COST_COLUMNS.items() if needs_baseline(n)}
+    if not priced:
+        return
+    base = {(r["scenario"], r["seed"]): r for r in result.rows if r["policy"] == result.reference}
+    for row in result.rows:
+        reference = base.get((row["scenario"], row["seed"]))
+        excess = None if reference is None else excess_metrics(row, reference)
+        for column, preset in priced.items():
+            row[column] = math.nan if excess is None else row[column] + episode_cost(preset, excess)
 
 
 def _row(spec, sc, k, seed, traj, ret, reason, horizon: float) -> dict:

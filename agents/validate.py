@@ -12,9 +12,8 @@ normalisation of the model's ``config.yml``, on the native vector env. It prints
 model's mean return with its seeded bootstrap 95% interval, and the paired difference
 of each further model to the first on the same episodes, in the return and, as shares
 of the first model's means, in the position error, the payload sway and the peak force
-(the terms of the ``"motion"`` cost; the env-step-grid metrics of the training-time
-evaluation), so a gain in return shows where it comes from. The benchmark's held-out
-seeds stay for the benchmark.
+(the env-step-grid metrics of the training-time evaluation), so a gain in return shows
+where it comes from. The benchmark's held-out seeds stay for the benchmark.
 """
 
 from __future__ import annotations

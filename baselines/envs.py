@@ -91,6 +91,7 @@ def make_tuning_env(
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
+    prior: dict | None = None,
     **env_kwargs,
 ) -> DPCraneTuningEnv:
     """``DPCraneTuning-v0``: a ``DPCraneEnv(**env_kwargs)`` whose ``baseline``
@@ -99,7 +100,9 @@ def make_tuning_env(
     loop = _split(env_kwargs, LOOP_KEYWORDS)
     crane = _crane("make_tuning_env", env_kwargs)
     controller = _controller("make_tuning_env", baseline, controller_kwargs, crane.config, 1)
-    return DPCraneTuningEnv(crane, controller, tunables=tunables, ranges=ranges, **loop)
+    return DPCraneTuningEnv(
+        crane, controller, tunables=tunables, ranges=ranges, prior=prior, **loop
+    )
 
 
 def _vector_config(owner: str, env_kwargs: dict, own=()) -> CraneConfig:
@@ -131,11 +134,17 @@ def make_tuning_vector(
     tunables=("theta", "gamma"),
     ranges: dict | str | None = None,
     controller_kwargs: dict | None = None,
+    prior: dict | None = None,
     **env_kwargs,
 ) -> DPCraneTuningVectorEnv:
     """``vector_entry_point`` of ``DPCraneTuning-v0`` (kwargs as :func:`make_tuning_env`)."""
     config = _vector_config("make_tuning_vector", env_kwargs, LOOP_KEYWORDS)
     controller = _controller("make_tuning_vector", baseline, controller_kwargs, config, num_envs)
     return DPCraneTuningVectorEnv(
-        num_envs, controller=controller, tunables=tunables, ranges=ranges, **env_kwargs
+        num_envs,
+        controller=controller,
+        tunables=tunables,
+        ranges=ranges,
+        prior=prior,
+        **env_kwargs,
     )

@@ -49,7 +49,7 @@ ENV_IDS = {
         "kwargs": {},
     },
     # The extended tuner: every NSSTC gain and the state-feedback schedule, on tracking by
-    # default (its shipped agent trains on reward="motion").
+    # default (its shipped agent trains on reward="positioning").
     "DPCraneGainSchedule-v0": {
         "entry_point": "baselines.envs:make_tuning_env",
         "vector_entry_point": "baselines.envs:make_tuning_vector",

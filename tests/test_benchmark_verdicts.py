@@ -27,7 +27,7 @@ from agents.verdicts import (
     off_distribution_fails,
     off_distribution_verdicts,
 )
-from crane_gym.costs import episode_cost
+from crane_gym.costs import episode_cost, excess_metrics
 
 SHORT = 0.3  # [s]
 
@@ -93,8 +93,14 @@ def test_rows_have_every_cost_and_xi_only_with_a_sliding_surface(tmp_path):
     assert nsstc["cost_tracking"] == pytest.approx(
         episode_cost("tracking", {**nsstc, "unfinished": 0.0})
     )
-    for column, preset in COST_COLUMNS.items():
-        assert nsstc[column] == pytest.approx(episode_cost(preset, {**nsstc, "unfinished": 0.0}))
+    for row in (r for r in result.rows if r["seed"] == nsstc["seed"]):
+        assert not row["terminated"]
+        # An excess term prices the episode over the reference's (nsstc's) on its seed.
+        metrics = {"mae_xi": 0.0, **row, "unfinished": 0.0, **excess_metrics(row, nsstc)}
+        for column, preset in COST_COLUMNS.items():
+            assert row[column] == pytest.approx(episode_cost(preset, metrics), rel=1e-12)
+    lqr_row = next(r for r in result.rows if r["policy"] == "lqr" and r["seed"] == nsstc["seed"])
+    assert excess_metrics(lqr_row, nsstc)["peak_force_excess"] > 0  # the test can see it
     table = markdown_tables(result).split("Settling time")[0]
     for header in ("MSE θh [rad²]", "MAE ξ [-]", "MSE ξ [-]", "cost paper [-]",
                    "cost tracking [-]", "cost motion [-]", "cost positioning [-]", "TV(F) [N]",

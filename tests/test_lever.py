@@ -657,7 +657,7 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     from crane_gym.metrics import episode_metrics
     from tools import lever_frontier as lf
 
-    runner = lf.ScheduleRunner("paper-nonzero", 1)
+    runner = lf.ScheduleRunner("paper-nonzero", 2)
     try:
         space = lf._Candidates("full", runner.table3)
         dim = len(lf.GAINS) + len(lf.KNOTS)
@@ -669,7 +669,12 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
         assert gains[1, 0] == 3.0  # theta stays inside the safe range
         assert knots.tolist() == [[0.0] * len(lf.KNOTS), [1.0] * len(lf.KNOTS)]
         tuned_gains, tuned_knots = lf.tuned_schedule("paper-nonzero")
-        m = runner.metrics(tuned_knots[None], [7], tuned_gains[None])
+        nsstc_knots = np.zeros((1, len(lf.KNOTS)))
+        m = runner.metrics(
+            np.vstack([nsstc_knots, tuned_knots[None]]),
+            [7, 7],
+            np.vstack([runner.table3[None], tuned_gains[None]]),
+        )
     finally:
         runner.close()
     kwargs, _ = read_baseline_file(TUNED_DIR / "paper-nonzero" / "schedule" / "best.yml", "nsstc")
@@ -683,6 +688,19 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     record, _ = run_batch(alone, [7], record_internals=())
     tuned = episode_metrics(record.trajectory(0))
     for name in lf.CRITERIA:
-        assert m[name][0] == pytest.approx(tuned[name], rel=1e-9)
-    cost = costs.episode_cost(lf.LEVER_REWARD, record.trajectory(0), alone.episode_duration)
-    assert m[lf.LEVER_COST][0] == pytest.approx(cost, rel=1e-9)
+        assert m[name][1] == pytest.approx(tuned[name], rel=1e-9)
+    # The agent's cost prices the excess over NSSTC's episode (the batch's first block).
+    nsstc = _vector(
+        "DPCraneResidual-v0", 1, scenario="paper-nonzero", control_period=lf.CONTROL_PERIOD
+    )
+    base_record, _ = run_batch(nsstc, [7], record_internals=())
+    horizon = alone.episode_duration
+    mine = costs.cost_metrics(record.trajectory(0), horizon)
+    base = costs.cost_metrics(base_record.trajectory(0), horizon)
+    cost = costs.episode_cost(lf.LEVER_REWARD, {**mine, **costs.excess_metrics(mine, base)})
+    assert m[lf.LEVER_COST][1] == pytest.approx(cost, rel=1e-9)
+    assert m[lf.LEVER_COST][0] == pytest.approx(
+        costs.episode_cost(lf.LEVER_REWARD, {**base, **costs.excess_metrics(base, base)}), rel=1e-9
+    )
+    with pytest.raises(ValueError, match="repeat one block"):
+        lf._block_size([7, 8, 8, 7])

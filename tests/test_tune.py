@@ -88,6 +88,19 @@ def test_trials_batched_in_one_run_equal_separate_runs():
     assert together[0][0] != together[1][0]
 
 
+def test_a_baseline_relative_evaluator_prices_each_episode_over_the_default_gains():
+    from crane_gym.costs import EXCESS_TERMS, excess_metrics
+
+    setup = EpisodeSetup("nsstc", "paper-nonzero", episode_duration=0.5)
+    fast = {"lambda1": 60.0, "lambda2": 60.0}
+    plain = GainEvaluator(setup, seeds=[5, 6]).run([{}, fast])
+    relative = GainEvaluator(setup, seeds=[5, 6], baseline_relative=True).run([{}, fast])
+    for i in range(2):
+        assert relative[0][i] == {**plain[0][i], **{t: 0.0 for t in EXCESS_TERMS}}
+        assert relative[1][i] == {**plain[1][i], **excess_metrics(plain[1][i], plain[0][i])}
+    assert relative[1][0]["peak_force_excess"] > 0.0
+
+
 def test_training_seeds_stay_below_the_benchmarks():
     assert scenarios.EVAL_SEED_START < scenarios.TUNE_SEED_START < scenarios.BENCHMARK_SEED_START
     assert list(check_training_seeds(scenarios.TUNE_SEED_START, 3)) == [100_000, 100_001, 100_002]

@@ -57,7 +57,7 @@ from agents.verdicts import (
 )
 from baselines.nsstc import NSSTC
 from baselines.params import NSSTCParams
-from crane_gym.costs import cost_metrics, episode_cost
+from crane_gym.costs import cost_metrics, episode_cost, excess_metrics
 from crane_gym.envs.features import TuningSpec
 from crane_gym.recording import run_batch
 
@@ -155,15 +155,28 @@ class ScheduleRunner:
         return record
 
     def metrics(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None):
-        """Each of :data:`METRICS` of :meth:`run` as a ``(num_envs,)`` array."""
+        """Each of :data:`METRICS` of :meth:`run` as a ``(num_envs,)`` array. The rows
+        are blocks of one episode per seed, the first block NSSTC's: the agent's cost
+        prices each row's excess over NSSTC's episode on the same seed."""
         record = self.run(schedules, seeds, gains, nsstc_start)
         rows = [cost_metrics(record.trajectory(i), self.horizon) for i in range(self.num_envs)]
-        for row in rows:
-            row[LEVER_COST] = episode_cost(LEVER_REWARD, row)
+        n_seeds = _block_size(seeds)
+        for i, row in enumerate(rows):
+            excess = excess_metrics(row, rows[i % n_seeds])
+            row[LEVER_COST] = episode_cost(LEVER_REWARD, {**row, **excess})
         return {m: np.array([r[m] for r in rows]) for m in METRICS}
 
     def close(self) -> None:
         self.env.close()
+
+
+def _block_size(seeds) -> int:
+    """The seeds per block of a batch whose blocks repeat the first one's seeds."""
+    seeds = np.asarray(seeds)
+    n = len(np.unique(seeds))
+    if seeds.size % n or not np.array_equal(seeds, np.tile(seeds[:n], seeds.size // n)):
+        raise ValueError(f"the batch's seeds must repeat one block of distinct seeds: {seeds}")
+    return n
 
 
 def table3_gains() -> np.ndarray:

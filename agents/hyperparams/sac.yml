@@ -57,10 +57,11 @@ DPCraneResidual-v0: &sac_in_the_loop
   gamma: 0.98
 
 # The extended tuner (every NSSTC gain and the schedule of the state feedback F
-# between Table 3's and the designed one) on the "motion" reward: the cart error, the
-# payload sway and the episode's peak force, each over its Table 3 value. Its lever
-# asks for all three at once: a faster F alone swings the payload more and, blended
-# in while the error is large, raises the force peak. It observes the elapsed time and
+# between Table 3's and the designed one) on the "positioning" reward: the cart error
+# and the payload sway, and the payload sway and force peak above those of NSSTC's twin
+# on the same draw (crane_gym.costs.POSITIONING), what its target asks for. Its lever
+# pulls against the last two: a faster F alone swings the payload more and, blended in
+# while the error is large, raises the force peak. It observes the elapsed time and
 # the episode's peak force so far (observe_progress), on which that reward's peak
 # charge depends.
 DPCraneGainSchedule-v0:
@@ -75,6 +76,23 @@ DPCraneGainSchedule-v0:
     baseline_subtracted: true
     observe_plant: true
     observe_progress: true
+    # The action is a residual (half the range each way) around an open-loop schedule:
+    # the one docs/LEVER_FRONTIER.md's "kick" search found on mismatch's search seeds
+    # (at commit fc5fac8, values as that page prints them): NSSTC over the first step,
+    # then constant gains and an F blend that rises at 2 s. Over the training mixture it
+    # earns more of this reward than the agents trained without it (agents/zoo/NOTES.md
+    # item 10).
+    prior:
+      times: [0, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 6]
+      values:
+        theta: [3, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57]
+        gamma: [50, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8]
+        lambda1: [30, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26]
+        lambda2: [30, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7]
+        lambda3: [20, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9]
+        lambda4: [5, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+        surface_blend: [0, 0.15, 0.27, 0.03, 0.08, 0.9, 0.89, 0.98, 0.49, 0.88]
+      scale: 0.5
   # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
   # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and the same
   # transitions and gradient steps as a 50 ms step cover five times the episodes. The

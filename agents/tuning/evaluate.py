@@ -9,6 +9,11 @@ controller's per-instance gains (``TUNABLES``) share ONE run: instance
 common random numbers). A set that changes anything else (the surface, the
 formulation) gets a run of its own.
 
+With ``baseline_relative`` every episode's metrics also carry its excess terms
+(:func:`crane_gym.costs.excess_metrics`) over the setup's controller at its default
+gains on the same seed (the envs' baseline twin), run once, for a cost that prices
+them (``"positioning"``).
+
 The residual env checks the constraints once per env step, so ``control_period``
 (0.01 s by default) is the resolution at which a stop is detected; with a zero
 residual it changes nothing else in the record.
@@ -26,7 +31,7 @@ import numpy as np
 
 import crane_gym  # noqa: F401  (registers the env ids)
 from baselines import CONTROLLERS
-from crane_gym.costs import cost_metrics
+from crane_gym.costs import cost_metrics, excess_metrics
 from crane_gym.recording import TRAJECTORY_INTERNALS, controller_signals, run_batch
 
 __all__ = ["EpisodeSetup", "GainEvaluator"]
@@ -76,12 +81,14 @@ class GainEvaluator:
     #: The controller internals each run records: only those ``cost_metrics`` reads.
     record_internals: tuple[str, ...] = TRAJECTORY_INTERNALS
 
-    def __init__(self, setup: EpisodeSetup, seeds: Sequence[int]):
+    def __init__(self, setup: EpisodeSetup, seeds: Sequence[int], baseline_relative=False):
         seeds = [int(s) for s in seeds]
         if not seeds:
             raise ValueError("GainEvaluator needs at least one seed")
         self.setup = setup
         self.seeds = seeds
+        self.baseline_relative = bool(baseline_relative)
+        self._baseline_rows: list[dict] | None = None
         self._envs: OrderedDict = OrderedDict()
 
     def _env(self, fixed: Mapping, num_envs: int):
@@ -110,7 +117,16 @@ class GainEvaluator:
             sets = [param_sets[j] for j in indices]
             for j, rows in zip(indices, self._run_group(sets)):
                 out[j] = rows
+        if self.baseline_relative:
+            base = self._baseline()
+            out = [[{**m, **excess_metrics(m, b)} for m, b in zip(rows, base)] for rows in out]
         return out
+
+    def _baseline(self) -> list[dict]:
+        """The default gains' metrics per seed (run once)."""
+        if self._baseline_rows is None:
+            self._baseline_rows = self._run_group([{}])[0]
+        return self._baseline_rows
 
     def _run_group(self, sets: Sequence[Mapping]) -> list[list[dict[str, float]]]:
         tunables = self.setup.tunables

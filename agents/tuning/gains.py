@@ -18,7 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from baselines import CONTROLLERS
-from crane_gym.costs import PRESETS, SCALED_TERMS, CostLike, CostPreset, resolve_cost
+from crane_gym.costs import (
+    PRESETS,
+    SCALED_TERMS,
+    CostLike,
+    CostPreset,
+    needs_baseline,
+    resolve_cost,
+)
 from crane_gym.scenarios import get_scenario
 
 from ..scenarios import BENCHMARK_SEED_START, TUNE_SEED_START
@@ -203,7 +210,7 @@ def tune_gains(
     study, heartbeat, run_dir, created = options.open(name, "minimize", spec.config())
     if enqueue_defaults and created:
         _enqueue_defaults(study, spec)
-    evaluator = GainEvaluator(spec.setup, spec.seeds)
+    evaluator = GainEvaluator(spec.setup, spec.seeds, baseline_relative=needs_baseline(spec.cost))
     started, cpu_started = time.perf_counter(), time.process_time()
     try:
         finished = options.run(

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crane_gym.costs import PAPER_SCALES_SOURCE, PRESETS
+from crane_gym.costs import PAPER_SCALES_SOURCE, PRESETS, needs_baseline
 
 from .. import stats
 from ..atomic import atomic_write_text
@@ -198,7 +198,8 @@ def _held_out(c: Campaign, summaries: list[StudySummary]):
     table3, comparisons = {}, []
     for scenario in c.scenarios:
         tuned = [s for s in summaries if s.scenario == scenario]
-        evaluator = GainEvaluator(EpisodeSetup(c.baseline, scenario, c.episode_duration), seeds)
+        setup = EpisodeSetup(c.baseline, scenario, c.episode_duration)
+        evaluator = GainEvaluator(setup, seeds, baseline_relative=needs_baseline(cost))
         try:
             rows = evaluator.run([{}] + [s.best_kwargs for s in tuned])
         finally:

@@ -34,6 +34,7 @@ from .features import (
     PLANT_NAMES,
     PROGRESS_NAMES,
     ResidualChannel,
+    SchedulePrior,
     TuningSpec,
     checked_flag,
     internal_features,
@@ -655,19 +656,27 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     | ``baseline_subtracted`` | ``False`` | reward minus the default gains' on the same draws |
     | ``observe_plant`` | ``False`` | append the plant columns |
     | ``observe_progress`` | ``False`` | append the elapsed time and the peak force so far |
+    | ``prior`` | ``None`` | an open-loop schedule the action is a residual around (below) |
     | ``controller_kwargs`` | ``None`` | overrides of the controller's parameters |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
     Bad input raises ``ValueError``: an unknown tunable, ``low >= high``, a theta
     range reaching below 2, a ``surface_blend`` range beyond [0, 1], negative
-    gains, non-finite bounds.
+    gains, non-finite bounds, a ``prior`` outside the ranges.
+
+    ``prior={"times": [...], "values": {name: [...]}, "scale": s}``
+    (:class:`crane_gym.envs.features.SchedulePrior`): each named tunable follows its
+    values at the knot times, piecewise linear, and the env applies
+    ``clip(p(t) + s * a, -1, 1)`` in normalised units, so the zero action plays the
+    schedule and the agent learns a residual around it (the shipped gain-schedule
+    agent's, ``agents/hyperparams/sac.yml``).
 
     ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "surface_blend"),
     ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
     ``baselines.envs.make_tuning_env``. ``DPCraneGainSchedule-v0`` is the same env
     with every NSSTC tunable (theta, gamma, lambda1..lambda4, surface_blend),
     ``ranges="safe"`` and ``reward="tracking"``: the extended tuner (its shipped agent
-    trains with ``reward="motion"``, ``agents/hyperparams/sac.yml``). The controller
+    trains with ``reward="positioning"``, ``agents/hyperparams/sac.yml``). The controller
     computes on the measured state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
@@ -675,7 +684,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     * v0: initial release. Added since, without changing the default observation:
       the ``surface_blend`` tunable, ``ranges="safe"``, ``reward=`` (default
       ``"paper"``; it was the crane's reward per step), ``baseline_subtracted=``,
-      ``observe_plant=``, ``observe_progress=``.
+      ``observe_plant=``, ``observe_progress=``, ``prior=``.
     """
 
     def __init__(
@@ -689,6 +698,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
         baseline_subtracted: bool = False,
         observe_plant: bool = False,
         observe_progress: bool = False,
+        prior=None,
     ):
         tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
         super().__init__(
@@ -704,11 +714,13 @@ class DPCraneTuningEnv(ControllerLoopEnv):
         self.action_space = spaces.Box(-1.0, 1.0, (tuning.size,), dtype=np.float32)
         defaults = {n: getattr(self.controller.params, n) for n in tuning.names}
         self.default_gains = tuning.clip(defaults)
+        self.prior = None if prior is None else SchedulePrior(tuning, self.default_gains, prior)
         self._start_twin()
 
     @property
     def default_action(self) -> np.ndarray:
-        """The action that maps (up to rounding) onto :attr:`default_gains`."""
+        """The action that maps (up to rounding) onto :attr:`default_gains` (without a
+        ``prior``; with one the zero action plays the prior)."""
         gains = {n: np.array([v]) for n, v in self.default_gains.items()}
         return self.tuning.normalized(gains)[0].astype(np.float32)
 
@@ -721,6 +733,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
 
     def step(self, action):
         a = checked_actions(action, 1, self.tuning.size, single=True)
+        if self.prior is not None:
+            a = self.prior.actions(a, self.env.time)
         self.controller.set_tunables(**self.tuning.values(a))
         return self._run_step(unchanged_force)
 
@@ -749,7 +763,8 @@ force; the mean cart acceleration of the measured state, ``delta x' / T``
 the two progress columns after them (both zero right after a reset;
 :func:`crane_gym.envs.features.progress_features`): the time in seconds rather than a
 fraction of the horizon, since the motion and the controller's ``exp(-gamma t)`` run
-on absolute time; and the peak force the ``"motion"`` reward charges as it grows,
+on absolute time; and the peak force the ``"motion"`` and ``"positioning"`` rewards
+charge as it grows,
 without which one step may or may not cost a peak. The defaults ``False`` keep the
 observations of a plain controller-loop env.
 """,
@@ -771,18 +786,26 @@ per second of simulated time, so returns compare across control periods:
 * ``"motion"``: :data:`crane_gym.costs.MOTION`, accrued the same way: the cart error
   and payload sway per substep, and the peak force as it grows: a step that raises
   the episode's peak ``|F|`` from ``p`` to ``p'`` pays ``-H * w / scale * (p' - p)``.
-  It prices what moving faster costs (sway, force peak); the gain-schedule agent's
-  reward.
+  It prices what moving faster costs (sway, force peak).
+* ``"positioning"``: :data:`crane_gym.costs.POSITIONING`, accrued the same way: the
+  cart error and payload sway, and the payload sway and force peak above the
+  baseline twin's on the same draw (``baseline_subtracted=True`` is required): with
+  ``e`` the running excess ``max(0, x - x_b)`` of the episode's payload-sway integral
+  or peak so far over the twin's after the same step, a step pays ``-w / scale``
+  (``-H * w / scale`` for the peak) times the change of ``e``. A lower peak than the
+  twin's earns nothing. The gain-schedule agent's reward.
 * a :class:`crane_gym.costs.CostPreset` whose terms accrue (``mae_*`` and ``mse_*`` of
   position, hook, payload, force and xi, ``force_variation_rate``, ``peak_force``,
-  ``terminated``, ``unfinished``), the same way; e.g.
+  the excess terms ``mae_payload_excess`` and ``peak_force_excess``, ``terminated``,
+  ``unfinished``), the same way; e.g.
   ``PAPER.replace(weights={"mae_xi": 0.0})``.
 * a callable ``reward(signals) -> float`` (``(N,)`` in the vector env), called once
   per step with the step's :class:`~crane_gym.envs.step_signals.StepSignals`: the
   substep times, true states, applied forces, ``xi`` and ``v``, which samples are
   valid, the force before the step, the target, whether a constraint ended the
-  episode, its substeps so far, ``dt``, the horizon and the episode's peak force
-  before and after the step.
+  episode, its substeps so far, ``dt``, the horizon, the episode's peak force
+  before and after the step and the running excess over the twin before and after
+  it.
 
 ``baseline_subtracted=True`` subtracts the reward of the baseline alone (the
 neutral action: zero residual, or the default gains) run in lockstep on the same

@@ -14,7 +14,7 @@ Every function here works on ``(N, ...)`` arrays so the scalar envs in this pack
   the plant and the disturbance can be inferred;
 * :func:`progress_features` - the columns ``observe_progress=True`` appends: the
   episode's elapsed time and its peak force so far, which a reward on the horizon
-  (the ``"motion"`` preset's peak) depends on.
+  (the ``"motion"`` and ``"positioning"`` presets' peak) depends on.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ __all__ = [
     "RESIDUAL_MODES",
     "SAFE_LIMITS",
     "SAFE_RANGES",
+    "SchedulePrior",
     "TIME_SCALE",
     "W_SCALE",
     "XI_SCALE",
@@ -206,6 +207,58 @@ class TuningSpec:
             n: float(np.clip(values[n], self.low[j], self.high[j]))
             for j, n in enumerate(self.names)
         }
+
+
+class SchedulePrior:
+    """An open-loop schedule of the tunables that a tuning action is relative to
+    (``prior=`` of the tuning envs): residual learning around a known schedule.
+
+    ``prior = {"times": [t_0 = 0, t_1, ...], "values": {name: [v_0, v_1, ...]},
+    "scale": s}``: each named tunable follows its values at the knot times [s],
+    piecewise linear, held after the last knot; an unnamed one sits at its default.
+    The env applies ``clip(p(t) + s * a, -1, 1)`` in normalised units, ``p(t)`` the
+    schedule at the step's start and ``a`` the agent's action, so the zero action
+    plays the schedule. Values must lie inside the tunable's range.
+    """
+
+    def __init__(self, spec: TuningSpec, defaults: Mapping[str, float], prior: Mapping):
+        if not isinstance(prior, Mapping) or not {"times", "values"} <= set(prior):
+            raise ValueError(f"prior must be a mapping with 'times' and 'values', got {prior!r}")
+        extra = set(prior) - {"times", "values", "scale"}
+        if extra:
+            raise ValueError(f"prior has unknown key(s) {sorted(extra)}")
+        times = np.asarray(prior["times"], dtype=np.float64)
+        if times.ndim != 1 or times.size < 1 or not np.isfinite(times).all():
+            raise ValueError(f"prior times must be finite numbers, got {prior['times']!r}")
+        if times[0] != 0.0 or (np.diff(times) <= 0).any():
+            raise ValueError(f"prior times must start at 0 and increase, got {times.tolist()}")
+        self.scale = float(prior.get("scale", 1.0))
+        if not (np.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"prior scale must be finite and > 0, got {prior.get('scale')!r}")
+        values = prior["values"]
+        unknown = sorted(set(values) - set(spec.names)) if isinstance(values, Mapping) else None
+        if unknown is None or unknown:
+            raise ValueError(f"prior values must map tunables {spec.names} to lists: {values!r}")
+        self.times = times
+        columns = []
+        for j, name in enumerate(spec.names):
+            v = np.asarray(values.get(name, [defaults[name]] * times.size), dtype=np.float64)
+            if v.shape != times.shape or not np.isfinite(v).all():
+                raise ValueError(f"prior values of {name!r} must be {times.size} finite numbers")
+            if (v < spec.low[j]).any() or (v > spec.high[j]).any():
+                raise ValueError(
+                    f"prior values of {name!r} must lie in its range "
+                    f"[{spec.low[j]:g}, {spec.high[j]:g}], got {v.tolist()}"
+                )
+            columns.append(v)
+        self._normalized = spec.normalized(dict(zip(spec.names, columns)))  # (knots, k)
+
+    def actions(self, actions, time) -> np.ndarray:
+        """``(N, k)`` env actions for agent ``actions`` at step start times ``time`` (N,)."""
+        t = np.atleast_1d(np.asarray(time, dtype=np.float64))
+        p = np.stack([np.interp(t, self.times, col) for col in self._normalized.T], axis=-1)
+        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0).reshape(p.shape)
+        return np.clip(p + self.scale * a, -1.0, 1.0)
 
 
 # Residual channels -------------------------------------------------------------------
@@ -446,7 +499,9 @@ def progress_features(time, peak_force, force_scale) -> np.ndarray:
     """``(N, 2)`` progress columns: the elapsed time over :data:`TIME_SCALE` and the
     episode's peak applied ``|F|`` so far over ``force_scale`` (both 0 at a start).
     With them a reward that charges the peak as it grows (``"motion"``) depends only
-    on what the agent observes: without them one step may or may not raise the peak."""
+    on what the agent observes: without them one step may or may not raise the peak.
+    (``"positioning"`` charges the peak over the baseline twin's, which the agent does
+    not observe: a twin does not exist on a real crane.)"""
     out = np.stack([np.asarray(time) / TIME_SCALE, np.asarray(peak_force) / force_scale], 1)
     bounds = PROGRESS_BOUNDS.astype(np.float64)
     return np.minimum(np.maximum(out, -bounds), bounds)

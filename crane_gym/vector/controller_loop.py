@@ -26,6 +26,7 @@ from gymnasium import spaces
 from ..envs.controller_loop import LoopOptions, check_controller, controller_info
 from ..envs.features import (
     ResidualChannel,
+    SchedulePrior,
     TuningSpec,
     internal_features,
     unchanged_force,
@@ -323,6 +324,7 @@ class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
         tunables=("theta", "gamma"),
         ranges=None,
         reward="paper",
+        prior=None,
         **kwargs,
     ):
         tuning = TuningSpec.build(controller.TUNABLES, tunables, ranges)
@@ -338,6 +340,7 @@ class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
         self.tuning = tuning
         defaults = {n: getattr(self.controller.params, n) for n in tuning.names}
         self.default_gains = tuning.clip(defaults)
+        self.prior = None if prior is None else SchedulePrior(tuning, self.default_gains, prior)
         self._start_twin()
 
     @property
@@ -357,6 +360,8 @@ class DPCraneTuningVectorEnv(ControllerLoopVectorEnv):
     def step(self, actions):
         stepping = self._begin_step()
         a = checked_actions(actions, self.num_envs, self.tuning.size, stepping)
+        if self.prior is not None:
+            a = self.prior.actions(a, self.book.time)
         values = self.tuning.values(a)
         self.controller.set_tunables(mask=stepping, **{n: v[stepping] for n, v in values.items()})
         return self._run_step(unchanged_force, stepping)
