@@ -110,8 +110,12 @@ AGENTS = [
     f"schedule={ZOO_DIR / 'DPCraneGainSchedule-v0'}",
     f"tuning={ZOO_DIR / 'DPCraneTuning-v0'}",
 ]
+#: The open-loop schedule the gain-schedule agent acts around, alone (its zero action):
+#: what the agent's learned residual adds is its difference to this.
+SCHEDULE_PRIOR = f"schedule-prior=prior@{ZOO_DIR / 'DPCraneGainSchedule-v0'}"
 #: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains (both on the
-#: paper cost), and with all gains and a fixed F blend tuned on the motion cost.
+#: paper cost), and with all gains and a fixed F blend tuned on the gain-schedule
+#: agent's reward (the positioning cost).
 TUNED_POLICIES = [
     f"nsstc-tuned=nsstc@{TUNED_DIR / '{scenario}' / 'theta-gamma' / 'best.yml'}",
     f"nsstc-tuned-gains=nsstc@{TUNED_DIR / '{scenario}' / 'gains' / 'best.yml'}",
@@ -129,6 +133,7 @@ RESULTS_POLICIES = [
     "pd",
     "zvd",
     "zero",
+    SCHEDULE_PRIOR,
     *AGENTS,
 ]
 #: The agents are also tested against these (where the run has them), in the same
@@ -160,7 +165,13 @@ PRESETS = {
         "probes": False,
     },
     "off-distribution": {
-        "policies": ["nsstc", f"nsstc-designed=nsstc@{DESIGNED_PRESET}", "lqr", *AGENTS],
+        "policies": [
+            "nsstc",
+            f"nsstc-designed=nsstc@{DESIGNED_PRESET}",
+            "lqr",
+            SCHEDULE_PRIOR,
+            *AGENTS,
+        ],
         "scenarios": [s.name for s in OFF_DISTRIBUTION],
         "episodes": 100,
         "out": "docs/figures",

@@ -10,6 +10,9 @@ A policy spec on the command line is one of
   (:func:`read_baseline_file`: ``baseline``, ``controller_kwargs`` and optional
   ``env_kwargs``, e.g. tuned gains);
 * ``zero``: zero cart force on ``DPCrane-v0``;
+* ``prior@MODEL``: the zero action in a saved model's env, whose ``prior=`` schedule
+  (a tuning env's, ``crane_gym.envs.features.SchedulePrior``) then plays alone: what
+  the model's residual adds is its difference to this;
 * a path to a saved SB3 model (``.zip``, or a folder holding ``model.zip``). The
   model's ``config.yml`` (written by ``agents.train``) names its algorithm, env id
   and env kwargs; its VecNormalize statistics are found next to it
@@ -79,10 +82,13 @@ def baseline_names() -> list[str]:
 
 class ZeroPolicy:
     """Always zero action: no force on ``DPCrane-v0``, the controller alone in
-    ``DPCraneResidual-v0``."""
+    ``DPCraneResidual-v0``, the prior alone in a tuning env with ``prior=``."""
+
+    def __init__(self, action_size: int = 1):
+        self.action_size = int(action_size)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return np.zeros(1, dtype=np.float32), state
+        return np.zeros(self.action_size, dtype=np.float32), state
 
 
 def _to_float64(module, args):
@@ -131,7 +137,7 @@ class PolicySpec:
     """How to build a policy and the env configuration it needs."""
 
     label: str
-    kind: str  # "baseline" | "zero" | "model"
+    kind: str  # "baseline" | "zero" | "prior" | "model"
     env_id: str
     env_kwargs: dict = field(default_factory=dict)
     source: str = ""
@@ -142,6 +148,13 @@ class PolicySpec:
         baseline's controller runs inside its env)."""
         if self.kind == "model":
             return load_model(Path(self.source), self.config)
+        if self.kind == "prior":
+            import gymnasium as gym
+
+            env = gym.make(self.env_id, **self.env_kwargs)
+            size = env.action_space.shape[0]
+            env.close()
+            return ZeroPolicy(size)
         return ZeroPolicy()
 
 
@@ -298,6 +311,8 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
         return baseline
     if name == "zero":
         return PolicySpec(label or "zero", "zero", ZERO_ENV_ID, source="zero")
+    if name.startswith(PRIOR_PREFIX):
+        return _prior_spec(label, name)
     path = model_file(Path(name))
     if not path.is_file():
         raise ValueError(
@@ -319,6 +334,21 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
         source=str(path),
         config=config,
     )
+
+
+#: ``prior@MODEL``: the zero action in the model's env (its prior alone).
+PRIOR_PREFIX = "prior@"
+
+
+def _prior_spec(label: str, name: str) -> PolicySpec:
+    path = model_file(Path(name[len(PRIOR_PREFIX) :]))
+    if not path.is_file():
+        raise ValueError(f"{name!r}: no saved model at {str(path)!r}")
+    config = read_model_config(path)
+    env_kwargs = dict(config.get("env_kwargs") or {})
+    if "prior" not in env_kwargs or not config.get("env_id"):
+        raise ValueError(f"{name!r}: the model's config.yml has no env_id and env prior")
+    return PolicySpec(label or "prior", "prior", config["env_id"], env_kwargs, source=name)
 
 
 #: A policy file path holding this is resolved per scenario (``agents/tuned/{scenario}/...``).

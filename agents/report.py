@@ -21,6 +21,7 @@ import crane_gym
 from crane_gym.metrics import SETTLING_FRACTION, TRACKING_METRICS
 
 from .atomic import atomic_savefig, atomic_write_text
+from .policies import PRIOR_PREFIX
 from .provenance import SOURCE_MODULES
 from .results import BETTER, COST_COLUMNS, WORSE, Analysis, BenchmarkResult, Comparison
 from .scenarios import SCENARIOS, start_text
@@ -154,7 +155,10 @@ def _scenario_entry(scenario) -> dict:
 
 
 def _relative(path: str) -> str:
-    """Repository-relative paths so outputs do not depend on the checkout location."""
+    """Repository-relative paths so outputs do not depend on the checkout location
+    (also after a ``prior@`` policy prefix)."""
+    if path.startswith(PRIOR_PREFIX):
+        return PRIOR_PREFIX + _relative(path[len(PRIOR_PREFIX) :])
     try:
         return os.path.relpath(path) if os.path.isabs(path) else path
     except ValueError:

@@ -261,13 +261,13 @@ def test_default_run_has_enough_pairs():
 def test_report_states_the_holm_family_and_its_size():
     result = _fake_result(agent_peak_shift=-0.05)
     analysis = result.analyse()
-    # 13 Wilcoxon metrics and McNemar on success, 1 policy, 1 scenario
-    assert analysis.family_size == len(PAIRED_METRICS) + 1 == 14
+    # 14 Wilcoxon metrics and McNemar on success, 1 policy, 1 scenario
+    assert analysis.family_size == len(PAIRED_METRICS) + 1 == 15
     tables = markdown_tables(result, analysis)
-    assert "Holm correction over the family of all 14 paired tests" in tables
-    assert "(14 tests of 1 policy against nsstc)" in tables and "on 1 scenario." in tables
+    assert "Holm correction over the family of all 15 paired tests" in tables
+    assert "(15 tests of 1 policy against nsstc)" in tables and "on 1 scenario." in tables
     ps = sorted(c.p_value for c in analysis.comparisons)
-    assert min(c.p_holm for c in analysis.comparisons) == pytest.approx(14 * ps[0])
+    assert min(c.p_holm for c in analysis.comparisons) == pytest.approx(15 * ps[0])
 
 
 def test_bootstrap_intervals_of_means_never_cross_zero():
@@ -320,7 +320,7 @@ def test_report_does_not_import_the_benchmark():
 
 
 def test_report_says_when_the_family_is_too_large_for_its_pairs():
-    """10 pairs: the smallest p is 2/2^10; times 14 tests it is below 0.05, times 56 not."""
+    """10 pairs: the smallest p is 2/2^10; times 15 tests it is below 0.05, times 60 not."""
     result = _fake_result(agent_peak_shift=-0.05, episodes=MIN_PAIRS)
     assert "not even a policy" not in markdown_tables(result)
     result.scenarios.append(get_scenario("paper-nonzero"))
@@ -330,9 +330,9 @@ def test_report_says_when_the_family_is_too_large_for_its_pairs():
     ]
     result.rows += [{**r, "policy": "agent2"} for r in result.rows if r["policy"] == "agent"]
     analysis = result.analyse()
-    assert analysis.family_size == 56
+    assert analysis.family_size == 60
     assert all(c.p_holm >= 0.05 for c in analysis.comparisons)
-    assert "so with 56 tests not even a policy" in markdown_tables(result, analysis)
+    assert "so with 60 tests not even a policy" in markdown_tables(result, analysis)
 
 
 def test_demo_default_has_pairs_enough_for_holm_over_its_family():

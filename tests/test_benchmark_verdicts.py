@@ -5,6 +5,7 @@ import math
 import shutil
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -97,8 +98,10 @@ def test_rows_have_every_cost_and_xi_only_with_a_sliding_surface(tmp_path):
         assert not row["terminated"]
         # An excess term prices the episode over the reference's (nsstc's) on its seed.
         metrics = {"mae_xi": 0.0, **row, "unfinished": 0.0, **excess_metrics(row, nsstc)}
-        for column, preset in COST_COLUMNS.items():
-            assert row[column] == pytest.approx(episode_cost(preset, metrics), rel=1e-12)
+        for column in ("cost_tracking", "cost_motion", "cost_positioning"):  # from the row
+            assert row[column] == pytest.approx(
+                episode_cost(COST_COLUMNS[column], metrics), rel=1e-12
+            )
     lqr_row = next(r for r in result.rows if r["policy"] == "lqr" and r["seed"] == nsstc["seed"])
     assert excess_metrics(lqr_row, nsstc)["peak_force_excess"] > 0  # the test can see it
     table = markdown_tables(result).split("Settling time")[0]
@@ -108,6 +111,35 @@ def test_rows_have_every_cost_and_xi_only_with_a_sliding_surface(tmp_path):
         assert header in table
     lqr = next(line for line in table.splitlines() if line.startswith("| lqr |"))
     assert " | - | - | " in lqr  # its two xi cells
+
+
+def test_a_models_prior_runs_alone_as_the_zero_action_in_its_env(tmp_path):
+    """``prior@MODEL`` needs only the model's config.yml: its env with the zero action,
+    i.e. the prior schedule playing alone."""
+    import yaml
+
+    prior = {"times": [0.0, 0.25], "values": {"surface_blend": [0.0, 0.6]}, "scale": 0.5}
+    kwargs = {"control_period": 0.05, "prior": prior}
+    (tmp_path / "model.zip").write_bytes(b"")
+    config = {"algo": "sac", "env_id": "DPCraneGainSchedule-v0", "env_kwargs": kwargs}
+    (tmp_path / "config.yml").write_text(yaml.safe_dump(config))
+    spec = load_policy_spec(f"alone=prior@{tmp_path}")
+    assert (spec.label, spec.kind) == ("alone", "prior")
+    result = run_benchmark([spec], [get_scenario("paper-nonzero")], episodes=2, duration=SHORT,
+                           progress=False, reference=None)  # fmt: skip
+    env = gym.make("DPCraneGainSchedule-v0", scenario="paper-nonzero", episode_duration=SHORT,
+                   **kwargs)  # fmt: skip
+    for row in result.rows:
+        env.reset(seed=row["seed"])
+        total, done = 0.0, False
+        while not done:
+            _, r, terminated, truncated, info = env.step(np.zeros(7, dtype=np.float32))
+            total, done = total + r, terminated or truncated
+        assert row["return"] == pytest.approx(total, rel=1e-9)
+        assert info["controller"]["surface_blend"] == pytest.approx(0.6)
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({**config, "env_kwargs": {}}))
+    with pytest.raises(ValueError, match="no env_id and env prior"):
+        load_policy_spec(f"prior@{tmp_path}")
 
 
 def _specs(*names):

@@ -15,13 +15,14 @@ from crane_gym.costs import (
     PAPER,
     PAPER_SCALES,
     PAPER_TERMS,
-    POSITIONING,
     PRESETS,
     SCALED_TERMS,
     TRACKING,
     CostPreset,
     cost_metrics,
     episode_cost,
+    excess_metrics,
+    needs_baseline,
     resolve_cost,
 )
 from crane_gym.metrics import Trajectory
@@ -117,16 +118,23 @@ def test_motion_cost_by_hand():
 
 
 def test_positioning_cost_by_hand():
-    """The motion terms and scales, the position error weighted as the other two."""
+    """Position and payload MAE, and the payload MAE and peak above the baseline's."""
     traj = _trajectory()
-    m = cost_metrics(traj)
-    share = {k: m[k] / PAPER_SCALES[k] for k in MOTION_TERMS}
-    by_hand = share["mae_position"] / 2 + (share["mae_payload"] + share["peak_force"]) / 4
-    assert episode_cost("positioning", traj) == pytest.approx(by_hand, rel=1e-12)
-    assert POSITIONING.terms == MOTION.terms
-    assert {k: POSITIONING.scales[k] for k in POSITIONING.terms} == {
-        k: MOTION.scales[k] for k in MOTION.terms
-    }
+    louder = Trajectory(traj.t, traj.state * 1.5, 2.0 * traj.force, traj.target, xi=traj.xi)
+    m, base = cost_metrics(louder), cost_metrics(traj)
+    excess = excess_metrics(m, base)
+    assert excess["peak_force_excess"] == pytest.approx(m["peak_force"] - base["peak_force"])
+    assert excess["mae_payload_excess"] == pytest.approx(m["mae_payload"] - base["mae_payload"])
+    assert excess_metrics(base, m) == {"mae_payload_excess": 0.0, "peak_force_excess": 0.0}
+    share = {k: m[k] / PAPER_SCALES[k] for k in ("mae_position", "mae_payload")}
+    by_hand = share["mae_position"] / 2 + share["mae_payload"] / 4 + 2 * (
+        excess["mae_payload_excess"] / PAPER_SCALES["mae_payload"]
+        + excess["peak_force_excess"] / PAPER_SCALES["peak_force"]
+    )
+    assert episode_cost("positioning", {**m, **excess}) == pytest.approx(by_hand, rel=1e-12)
+    assert needs_baseline("positioning") and not needs_baseline("motion")
+    with pytest.raises(ValueError, match="needs the metric"):
+        episode_cost("positioning", traj)
 
 
 def test_a_stop_costs_more_the_earlier_it_comes():

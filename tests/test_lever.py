@@ -320,6 +320,54 @@ def test_the_twin_follows_unseeded_resets_of_its_env():
     assert not np.array_equal(starts[0], starts[1])
 
 
+# The schedule prior ------------------------------------------------------------------
+PRIOR = {
+    "times": [0.0, 0.5, 2.0],
+    "values": {"lambda1": [30.0, 10.0, 10.0], "surface_blend": [0.0, 0.2, 0.8]},
+    "scale": 0.5,
+}
+
+
+def test_the_zero_action_plays_the_prior_and_an_action_moves_around_it():
+    env = gym.make("DPCraneGainSchedule-v0", prior=PRIOR, control_period=0.25).unwrapped
+    env.reset(seed=0)
+    seen = []
+    for k in range(10):
+        action = np.zeros(7, dtype=np.float32)
+        if k == 9:
+            action[-1] = 1.0  # half the blend range above the prior's 0.8
+        env.step(action)
+        c = env.controller
+        seen.append((c.lambda1.item(), c.surface_blend.item(), c.theta.item()))
+    t = 0.25 * np.arange(10)
+    knots = PRIOR["times"]
+    lam, blend = (np.interp(t[:9], knots, PRIOR["values"][n]) for n in ("lambda1", "surface_blend"))
+    np.testing.assert_allclose([s[0] for s in seen[:9]], lam)
+    np.testing.assert_allclose([s[1] for s in seen[:9]], blend)
+    assert {s[2] for s in seen} == {env.default_gains["theta"]}  # unnamed: at its default
+    assert seen[9][1] == pytest.approx(1.0)  # 0.8 is 0.6 normalised; + 0.5 * 1, clipped
+
+
+@pytest.mark.parametrize(
+    ("prior", "match"),
+    [
+        ({"times": [0.0, 1.0]}, "'times' and 'values'"),
+        ({**PRIOR, "times": [0.5, 1.0, 2.0]}, "start at 0 and increase"),
+        ({**PRIOR, "times": [0.0, 1.0, 1.0]}, "start at 0 and increase"),
+        ({**PRIOR, "scale": 0.0}, "scale must be finite and > 0"),
+        ({**PRIOR, "values": {"kappa": [1, 2, 3]}}, "must map tunables"),
+        ({**PRIOR, "values": {"lambda1": [1.0, 2.0]}}, "must be 3 finite numbers"),
+        ({**PRIOR, "values": {"theta": [3.0, 4.0, 3.0]}}, r"must lie in its range \[2, 3\]"),
+        ({**PRIOR, "extra": 1}, "unknown key"),
+    ],
+)
+def test_a_bad_prior_is_refused(prior, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("DPCraneGainSchedule-v0", prior=prior)
+    with pytest.raises(ValueError, match=match):
+        _vector("DPCraneGainSchedule-v0", 2, prior=prior)
+
+
 # The residual channels ---------------------------------------------------------------
 def test_reference_offset_is_smooth_and_bounded_and_the_task_is_unchanged():
     env = gym.make(

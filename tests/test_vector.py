@@ -544,6 +544,21 @@ def test_native_vector_levers_equal_scalar_envs(case):
     assert terminations + truncations >= N  # every instance ended an episode at least once
 
 
+def test_native_vector_gain_schedule_env_equals_scalar_envs_as_the_shipped_agent_trains():
+    """The shipped entry's env (agents/hyperparams/sac.yml): the positioning reward's
+    excess over the twin and the schedule prior, per instance across terminations and
+    autoresets."""
+    import yaml
+
+    entry = yaml.safe_load(open("agents/hyperparams/sac.yml"))["DPCraneGainSchedule-v0"]
+    kwargs = {**entry["env_kwargs"], **TERMINATING, **ENDING["DPCraneGainSchedule-v0"]}
+    kwargs["control_period"] = 0.05
+    assert kwargs["reward"] == "positioning" and "prior" in kwargs
+    scalar, vector = scalar_and_vector("DPCraneGainSchedule-v0", **kwargs)
+    _, (terminations, truncations) = run_pair(scalar, vector, 120, uniform)
+    assert terminations >= 1 and truncations >= 2
+
+
 def test_native_vector_gain_schedule_env_equals_scalar_envs_on_the_motion_reward():
     """The peak-force term and the progress columns accrue per instance across
     terminations and autoresets, with the baseline twin subtracted, on the plant draws,

@@ -25,6 +25,7 @@ import numpy as np
 
 from baselines.envs import make_residual_vector, make_tuning_vector
 from crane_gym import TABLE2
+from crane_gym.costs import needs_baseline
 from crane_gym.envs.features import SAFE_LIMITS
 from crane_gym.envs.step_signals import REWARD_NAMES
 from crane_gym.recording import run_batch
@@ -68,12 +69,22 @@ def tuning_returns(theta_gamma, reward: str, seed: int = SEED, **env_kwargs):
     return _episode_returns(env, actions, seed), np.stack([gains["theta"], gains["gamma"]], 1)
 
 
+def _header(reward: str) -> str:
+    return f"``{reward}``" + (" minus Table 3's" if needs_baseline(reward) else "")
+
+
 def lever_table(seed: int = SEED) -> str:
-    """The Markdown table of the docstring."""
-    returns = {r: tuning_returns(SETTINGS, r, seed, scenario="paper-zero") for r in REWARDS}
+    """The Markdown table of the docstring; a reward over the baseline's is shown
+    baseline-subtracted (Table 3's row then earns 0)."""
+    returns = {
+        r: tuning_returns(
+            SETTINGS, r, seed, scenario="paper-zero", baseline_subtracted=needs_baseline(r)
+        )
+        for r in REWARDS
+    }
     gains = returns[REWARDS[0]][1]
     lines = [
-        f"| theta | gamma | {' | '.join(f'``reward={r!r}``' for r in REWARDS)} |",
+        f"| theta | gamma | {' | '.join(_header(r) for r in REWARDS)} |",
         "|---|---|" + "---|" * len(REWARDS),
     ]
     for i, (theta, gamma) in enumerate(gains):

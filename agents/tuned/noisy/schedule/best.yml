@@ -1,24 +1,24 @@
 baseline: nsstc
 controller_kwargs:
-  theta: 2.582030658906899
-  gamma: 3.55398756280823
-  lambda1: 18.269712344155153
-  lambda2: 3.086015019315219
-  lambda3: 5.98185042046916
-  lambda4: 2.543112835815089
-  surface_blend: 0.09479177146151846
+  theta: 6.451152942777395
+  gamma: 42.64740069196186
+  lambda1: 4.8633458468752355
+  lambda2: 25.5972503933492
+  lambda3: 4.1637163268905715
+  lambda4: 0.7003385820269213
+  surface_blend: 0.07845413557784899
 scenario: noisy
-cost: motion
-study: nsstc-noisy-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: positioning
+study: nsstc-noisy-positioning-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 1.2683116054277788
+training_cost: 0.766688406548123
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 1.2642882804285933
-  table3_cost: 1.5656047146311616
+  cost: 0.7640694148697869
+  table3_cost: 0.7743510285752881
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever

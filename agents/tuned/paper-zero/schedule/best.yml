@@ -8,17 +8,17 @@ controller_kwargs:
   lambda4: 5.0
   surface_blend: 0.0
 scenario: paper-zero
-cost: motion
-study: nsstc-paper-zero-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: positioning
+study: nsstc-paper-zero-positioning-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 1.033473702414751
+training_cost: 0.738255528196692
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 1.0397624878420428
-  table3_cost: 1.0397624878420428
+  cost: 0.7427866206133636
+  table3_cost: 0.7427866206133636
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever

@@ -1,24 +1,24 @@
 baseline: nsstc
 controller_kwargs:
-  theta: 5.224101487328891
-  gamma: 12.203887895923582
-  lambda1: 0.515562702892111
-  lambda2: 11.42334313915229
-  lambda3: 5.13523439500597
-  lambda4: 0.04600152425122195
-  surface_blend: 0.13490843142942172
+  theta: 2.261059020602447
+  gamma: 4.013339824655343
+  lambda1: 27.24919345081753
+  lambda2: 16.441478486651498
+  lambda3: 0.8011946136381449
+  lambda4: 3.808506856774264
+  surface_blend: 0.5245740242790866
 scenario: wind
-cost: motion
-study: nsstc-wind-motion-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
+cost: positioning
+study: nsstc-wind-positioning-theta-gamma-lambda1-lambda2-lambda3-lambda4-surface_blend
 training_seeds:
   start: 100000
   count: 64
-training_cost: 17.971456520257934
+training_cost: 19.56565814247996
 held_out:
   seeds:
     start: 1000000
     count: 100
-  cost: 17.319877945130134
-  table3_cost: 21.423654362467296
+  cost: 19.417637550275664
+  table3_cost: 19.437215665079332
 episode_duration: 10.0
 generated_by: python -m agents.tune report --preset lever
