@@ -544,8 +544,9 @@ def episode_costs(metrics: dict) -> dict:
     return {c: episode_cost(_split(name)[0], metrics) for c, name in COST_COLUMNS.items()}
 
 
+@cache
 def _split(name: str):
-    """Preset ``name`` as ``(its other terms, its excess terms)``."""
+    """Preset ``name`` as ``(its other terms, its excess terms)`` (built once per name)."""
     from crane_gym.costs import EXCESS_TERMS, PRESETS
 
     preset = PRESETS[name]
