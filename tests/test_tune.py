@@ -99,6 +99,9 @@ def test_a_baseline_relative_evaluator_prices_each_episode_over_the_default_gain
         assert relative[0][i] == {**plain[0][i], **{t: 0.0 for t in EXCESS_TERMS}}
         assert relative[1][i] == {**plain[1][i], **excess_metrics(plain[1][i], plain[0][i])}
     assert relative[1][0]["peak_force_excess"] > 0.0
+    # Without a default set in the batch the evaluator runs the default gains itself.
+    alone = GainEvaluator(setup, seeds=[5, 6], baseline_relative=True).run([fast])
+    assert alone[0] == relative[1]
 
 
 def test_training_seeds_stay_below_the_benchmarks():

@@ -118,12 +118,15 @@ class GainEvaluator:
             for j, rows in zip(indices, self._run_group(sets)):
                 out[j] = rows
         if self.baseline_relative:
+            if self._baseline_rows is None and {} in param_sets:  # ran already: reuse it
+                self._baseline_rows = out[list(param_sets).index({})]
             base = self._baseline()
             out = [[{**m, **excess_metrics(m, b)} for m, b in zip(rows, base)] for rows in out]
         return out
 
     def _baseline(self) -> list[dict]:
-        """The default gains' metrics per seed (run once)."""
+        """The default gains' metrics per seed (run once; a batch's ``{}`` set equals it
+        bit for bit, ``tests/test_tune.py``)."""
         if self._baseline_rows is None:
             self._baseline_rows = self._run_group([{}])[0]
         return self._baseline_rows

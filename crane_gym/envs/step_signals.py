@@ -296,7 +296,7 @@ class PresetReward:
         self._excess = np.array([coef.get(t, 0.0) for t in costs.EXCESS_TERMS])
         self._excess_over_horizon = np.array([t in HORIZON_TERMS for t in costs.EXCESS_TERMS])
         #: Whether it prices the excess over a baseline twin (``baseline_subtracted``).
-        self.needs_baseline = bool(self._excess.any())
+        self.needs_baseline = costs.needs_baseline(preset)
         self._stop = (coef.get("terminated", 0.0), coef.get("unfinished", 0.0))
 
     def __call__(self, s: StepSignals) -> np.ndarray:
