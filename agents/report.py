@@ -21,7 +21,6 @@ import crane_gym
 from crane_gym.metrics import SETTLING_FRACTION, TRACKING_METRICS
 
 from .atomic import atomic_savefig, atomic_write_text
-from .policies import PRIOR_PREFIX
 from .provenance import SOURCE_MODULES
 from .results import BETTER, COST_COLUMNS, WORSE, Analysis, BenchmarkResult, Comparison
 from .scenarios import SCENARIOS, start_text
@@ -154,15 +153,16 @@ def _scenario_entry(scenario) -> dict:
     return entry
 
 
-def _relative(path: str) -> str:
-    """Repository-relative paths so outputs do not depend on the checkout location
-    (also after a ``prior@`` policy prefix)."""
-    if path.startswith(PRIOR_PREFIX):
-        return PRIOR_PREFIX + _relative(path[len(PRIOR_PREFIX) :])
+def _relative(source: str) -> str:
+    """Repository-relative paths, also after a ``name@`` prefix (``nsstc@FILE``,
+    ``prior@MODEL``), so outputs do not depend on the checkout location."""
+    name, at, path = source.partition("@")
+    if at and "/" not in name and os.sep not in name:  # a prefix, not a folder's name
+        return name + at + _relative(path)
     try:
-        return os.path.relpath(path) if os.path.isabs(path) else path
+        return os.path.relpath(source) if os.path.isabs(source) else source
     except ValueError:
-        return path
+        return source
 
 
 def episodes_json(result: BenchmarkResult, command: str, analysis: Analysis) -> str:

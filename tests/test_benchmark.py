@@ -351,3 +351,27 @@ def test_demo_default_has_pairs_enough_for_holm_over_its_family():
     assert demo.DEFAULT_EPISODES >= MIN_PAIRS
     assert family * 2 / 2**demo.DEFAULT_EPISODES < ALPHA
     assert family * 2 / 2**MIN_PAIRS > ALPHA, "MIN_PAIRS alone would not do"
+
+
+def test_sources_are_repository_relative_also_after_a_policy_prefix(monkeypatch, tmp_path):
+    from agents.report import _relative
+
+    monkeypatch.chdir(tmp_path)
+    assert _relative(str(tmp_path / "a" / "best.yml")) == os.path.join("a", "best.yml")
+    assert _relative("nsstc@" + str(tmp_path / "best.yml")) == "nsstc@best.yml"
+    assert _relative("prior@" + str(tmp_path / "model.zip")) == "prior@model.zip"
+    assert _relative("nsstc@baselines/presets/x.yml") == "nsstc@baselines/presets/x.yml"
+    assert _relative("nsstc") == "nsstc"
+    folder = tmp_path / "a@b" / "model.zip"  # an "@" inside a path is not a prefix
+    assert _relative(str(folder)) == os.path.join("a@b", "model.zip")
+
+
+def test_the_committed_results_name_no_absolute_path():
+    """The pages' episode files do not depend on where the repository was checked out."""
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted((root / "docs" / "figures").glob("*_episodes.json")):
+        meta = json.loads(path.read_text())["metadata"]
+        sources = [p["source"] for p in meta["policies"]]
+        sources += list(meta["per_scenario_sources"].values())
+        for source in sources:
+            assert not os.path.isabs(source.partition("@")[2] or source), (path.name, source)

@@ -87,9 +87,7 @@ def test_preset_return_equals_minus_horizon_times_the_episode_cost_of_the_1khz_r
 def test_a_step_pays_for_the_force_peak_it_makes():
     """The peak term is charged as the episode's peak grows: the step with the initial
     kick pays for all of it, and the charges add up to the episode's peak."""
-    peak_only = costs.CostPreset(
-        "peak", weights={"peak_force": 1.0}, scales={"peak_force": 100.0}
-    )
+    peak_only = costs.CostPreset("peak", weights={"peak_force": 1.0}, scales={"peak_force": 100.0})
     env = gym.make("DPCraneResidual-v0", reward=peak_only, episode_duration=2.0)
     ctrl = env.unwrapped.controller
     recorder = EpisodeRecorder(env.unwrapped, internals=lambda: {"xi": ctrl.xi})
@@ -752,3 +750,84 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
     )
     with pytest.raises(ValueError, match="repeat one block"):
         lf._block_size([7, 8, 8, 7])
+
+
+# The agent's prior (tools/lever_prior.py) ----------------------------------------------
+def test_a_kick_schedule_as_a_prior_plays_the_same_episode_as_the_frontier_runs_it():
+    """The page's evaluation describes the env the agent acts in: the ``kick`` schedule
+    through ``ScheduleRunner`` and its ``prior=`` under the zero action agree."""
+    from crane_gym.metrics import episode_metrics
+    from tools import lever_frontier as lf
+    from tools import lever_prior
+
+    gains, knots = lever_prior.rounded(
+        np.array([2.61, 37.3, 8.34, 18.5, 15.4, 1.14]),
+        np.array([0.5, 0.09, 0.02, 1.0, 0.98, 0.82, 0.39, 0.84, 0.95]),
+    )
+    runner = lf.ScheduleRunner("paper-nonzero", 1)
+    try:
+        m = runner.metrics(knots[None], [9], gains[None], np.array([True]))
+    finally:
+        runner.close()
+    prior = {**lever_prior.as_prior(gains, knots), "scale": 0.5}
+    env = _vector(
+        "DPCraneGainSchedule-v0",
+        1,
+        scenario="paper-nonzero",
+        control_period=lf.CONTROL_PERIOD,
+        prior=prior,
+    )
+    record, _ = run_batch(env, [9], lambda obs: np.zeros((1, 7)), record_internals=())
+    mine = episode_metrics(record.trajectory(0))
+    for name in lf.CRITERIA:
+        assert mine[name] == pytest.approx(m[name][0], rel=1e-9)
+
+
+def test_the_gain_schedule_agent_acts_around_the_prior_its_page_found():
+    import yaml
+
+    from tools import lever_prior
+
+    entry = yaml.safe_load((lever_prior.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
+    prior = dict(entry["DPCraneGainSchedule-v0"]["env_kwargs"]["prior"])
+    assert lever_prior.DOC.exists(), f"run: {lever_prior.COMMAND}"
+    prior.pop("scale")
+    assert prior == lever_prior.page_prior(lever_prior.DOC.read_text()), (
+        f"sac.yml's prior is not the one {lever_prior.COMMAND} found"
+    )
+
+
+def test_the_joint_search_finds_one_schedule_for_all_scenarios(monkeypatch):
+    """``search_jointly`` minimises the scenarios' scores together: with one scenario
+    wanting a first blend of 0.2 and another 0.8, it settles between them."""
+    from tools import lever_frontier as lf
+
+    wanted = {"paper-zero": 0.2, "mismatch": 0.8}
+
+    class Scorer:
+        def __init__(self, scenario, s, channel):
+            self.target = wanted[scenario]
+
+        def __call__(self, gains, knots):
+            return (knots[:, 0] - self.target) ** 2
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(lf, "_ScenarioScorer", Scorer)
+    s = lf.Search(full_iterations=15)
+    _, alone = lf.search("paper-zero", s, "kick")
+    _, joint = lf.search_jointly(list(wanted), s, "kick")
+    assert alone[0] == pytest.approx(0.2, abs=0.05)
+    assert joint[0] == pytest.approx(0.5, abs=0.05)
+
+
+def test_the_frontier_figure_draws_the_blend_as_applied():
+    """Held over each agent step; a ``kick`` schedule's first step is NSSTC's (no blend)."""
+    from tools import lever_frontier as lf
+
+    knots = np.linspace(0.2, 1.0, len(lf.KNOTS))
+    t = np.array([0.0, 0.1, 0.25, 0.3, 0.5, 0.74, 9.0])
+    held = np.interp([0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 9.0], lf.KNOTS, knots)
+    np.testing.assert_allclose(lf.applied_blend(t, knots, "full"), held)
+    np.testing.assert_allclose(lf.applied_blend(t, knots, "kick"), [0, 0, *held[2:]])

@@ -24,7 +24,8 @@ seeds (``TUNE_SEED_START`` onward), in three forms:
 
 The best of each search is then run on the benchmark's held-out seeds, paired with
 NSSTC (and, for ``full`` and ``kick``, with the best fixed gains), and written to
-``docs/LEVER_FRONTIER.md`` with its figure.
+``docs/LEVER_FRONTIER.md`` with its figure. :func:`search_jointly` searches one schedule
+for several scenarios at once (``tools.lever_prior``, the agent's prior).
 
 What it shows is what one searched schedule reaches, not a bound: a search that finds
 no schedule meeting the criteria does not show that none exists; and a schedule tuned
@@ -97,6 +98,7 @@ class Search:
     mismatch_search_seeds: int = 8  # a plant per seed
     eval_seeds: int = 100
     seed: int = 0
+    penalty: float = PENALTY  # per unit share by which a candidate misses a criterion
 
     def shape(self, channel: str) -> tuple[int, int, int]:
         """``(population, elites, iterations)`` of a channel's search."""
@@ -202,15 +204,17 @@ def _references(scenario: str, channel: str) -> list[tuple]:
     return sets
 
 
-def _score(relative: dict[str, np.ndarray]) -> np.ndarray:
+def _score(relative: dict[str, np.ndarray], penalty: float = PENALTY) -> np.ndarray:
     """``blend``: lower is better: the position change, plus penalties for a payload not
     ``PAYLOAD_MARGIN`` below NSSTC's or a peak above it (shares of NSSTC's means)."""
     payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
     peak = np.maximum(relative["peak_force"], 0.0)
-    return relative["mae_position"] + PENALTY * (payload + peak)
+    return relative["mae_position"] + penalty * (payload + peak)
 
 
-def _full_score(relative: dict[str, np.ndarray], cost_over_tuned: np.ndarray) -> np.ndarray:
+def _full_score(
+    relative: dict[str, np.ndarray], cost_over_tuned: np.ndarray, penalty: float = PENALTY
+) -> np.ndarray:
     """``full``: the agent's cost's change over the best fixed gains', plus penalties for
     a position gain short of the target's (by ``POSITION_MARGIN``), a payload not
     ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
@@ -218,7 +222,7 @@ def _full_score(relative: dict[str, np.ndarray], cost_over_tuned: np.ndarray) ->
     position = np.maximum(relative["mae_position"] + gain, 0.0)
     payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
     peak = np.maximum(relative["peak_force"], 0.0)
-    return cost_over_tuned + PENALTY * (position + payload + peak)
+    return cost_over_tuned + penalty * (position + payload + peak)
 
 
 class _Candidates:
@@ -252,46 +256,69 @@ def _nsstc_start(channel: str, n_refs: int, n_candidates: int) -> np.ndarray:
     return np.repeat([False, channel == "kick"], [n_refs, n_candidates])
 
 
+class _ScenarioScorer:
+    """Scores a channel's candidates on one scenario's search seeds (lower is better),
+    each against the scenario's references run in the same batch."""
+
+    def __init__(self, scenario: str, s: Search, channel: str):
+        population, _, _ = s.shape(channel)
+        self.channel = channel
+        self.penalty = s.penalty
+        self.n_seeds = s.mismatch_search_seeds if scenario == "mismatch" else s.search_seeds
+        self.references = _references(scenario, channel)
+        n_refs = len(self.references)
+        self.seeds = np.tile(TUNE_SEED_START + np.arange(self.n_seeds), population + n_refs)
+        self.runner = ScheduleRunner(scenario, (population + n_refs) * self.n_seeds)
+        self.start = _nsstc_start(channel, n_refs * self.n_seeds, population * self.n_seeds)
+
+    def __call__(self, gains: np.ndarray, knots: np.ndarray) -> np.ndarray:
+        n, n_refs = self.n_seeds, len(self.references)
+        all_gains = np.vstack([*(g for g, _ in self.references), gains])
+        all_knots = np.vstack([*(k for _, k in self.references), knots])
+        values = self.runner.metrics(
+            np.repeat(all_knots, n, axis=0), self.seeds, np.repeat(all_gains, n, axis=0), self.start
+        )
+        means = {m: v.reshape(-1, n).mean(axis=1) for m, v in values.items()}
+        relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
+        if self.channel not in GAIN_CHANNELS:
+            return _score(relative, self.penalty)
+        cost = means[LEVER_COST][n_refs:] / means[LEVER_COST][1] - 1.0
+        return _full_score(relative, cost, self.penalty)
+
+    def close(self) -> None:
+        self.runner.close()
+
+
 def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray, np.ndarray]:
     """The best ``(gains, knots)`` the cross-entropy search finds on the search seeds."""
+    return search_jointly([scenario], s, channel)
+
+
+def search_jointly(scenarios, s: Search, channel: str) -> tuple[np.ndarray, np.ndarray]:
+    """One ``(gains, knots)`` for all ``scenarios``: the cross-entropy search on the mean
+    of their scores, so a miss on any one of them is penalised (one scenario: :func:`search`)."""
     population, n_elites, iterations = s.shape(channel)
-    n_seeds = s.mismatch_search_seeds if scenario == "mismatch" else s.search_seeds
-    references = _references(scenario, channel)
-    n_refs = len(references)
-    seeds = np.tile(TUNE_SEED_START + np.arange(n_seeds), population + n_refs)
-    runner = ScheduleRunner(scenario, (population + n_refs) * n_seeds)
-    start = _nsstc_start(channel, n_refs * n_seeds, population * n_seeds)
-    space = _Candidates(channel, runner.table3)
-    rng = np.random.default_rng(s.seed)
-    mean, spread = space.mean, space.spread
-    best, best_score = mean, np.inf
+    scorers = []
     try:
+        for scenario in scenarios:
+            scorers.append(_ScenarioScorer(scenario, s, channel))
+        space = _Candidates(channel, table3_gains())
+        rng = np.random.default_rng(s.seed)
+        mean, spread = space.mean, space.spread
+        best, best_score = mean, np.inf
         for _ in range(iterations):
             noise = rng.standard_normal((population, mean.size))
             candidates = np.clip(mean + spread * noise, 0.0, 1.0)
             gains, knots = space.split(candidates)
-            all_gains = np.vstack([*(g for g, _ in references), gains])
-            all_knots = np.vstack([*(k for _, k in references), knots])
-            values = runner.metrics(
-                np.repeat(all_knots, n_seeds, axis=0),
-                seeds,
-                np.repeat(all_gains, n_seeds, axis=0),
-                start,
-            )
-            means = {m: v.reshape(-1, n_seeds).mean(axis=1) for m, v in values.items()}
-            relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
-            if channel in GAIN_CHANNELS:
-                cost = means[LEVER_COST][n_refs:] / means[LEVER_COST][1] - 1.0
-                score = _full_score(relative, cost)
-            else:
-                score = _score(relative)
+            score = np.mean([scorer(gains, knots) for scorer in scorers], axis=0)
             order = np.argsort(score)
             if score[order[0]] < best_score:
                 best, best_score = candidates[order[0]], score[order[0]]
             elites = candidates[order[:n_elites]]
             mean, spread = elites.mean(axis=0), np.maximum(elites.std(axis=0), 0.05)
     finally:
-        runner.close()
+        for scorer in scorers:
+            scorer.close()
     gains, knots = space.split(best[None])
     return gains[0], knots[0]
 
@@ -303,11 +330,17 @@ def _paired(mine: np.ndarray, reference: np.ndarray, seed: int) -> dict:
     }
 
 
-def evaluate(scenario: str, found: tuple[np.ndarray, np.ndarray], s: Search, channel: str):
+def evaluate(
+    scenario: str,
+    found: tuple[np.ndarray, np.ndarray],
+    s: Search,
+    channel: str,
+    seed_start: int = BENCHMARK_SEED_START,
+):
     """The schedule against NSSTC (and, for the gain channels, the best fixed gains) on
-    the held-out seeds, paired."""
+    ``s.eval_seeds`` seeds from ``seed_start`` (the benchmark's held-out ones), paired."""
     n = s.eval_seeds
-    seeds = BENCHMARK_SEED_START + np.arange(n)
+    seeds = seed_start + np.arange(n)
     sets = [*_references(scenario, channel), found]
     n_refs = len(sets) - 1
     runner = ScheduleRunner(scenario, len(sets) * n)
@@ -488,8 +521,23 @@ def page(results: dict, found: dict, s: Search, seconds: float) -> str:
     for ch in GAIN_CHANNELS:
         if ch in results:
             lines += [*_gain_section(ch, results[ch], found[ch], p[ch], s), ""]
-    lines += [f"![schedules](figures/{FIGURE.name})", ""]
+    lines += [
+        "The figure draws each schedule's `surface_blend` as the env applies it: held over "
+        f"each agent step of {CONTROL_PERIOD * 1000:.0f} ms, and for `kick` none over the "
+        "first step.",
+        "",
+        f"![schedules](figures/{FIGURE.name})",
+        "",
+    ]
     return "\n".join(lines)
+
+
+def applied_blend(t: np.ndarray, knots: np.ndarray, channel: str) -> np.ndarray:
+    """The blend a schedule applies at times ``t``: held over each agent step at its
+    value at the step's start, and zero over the first step of a ``kick`` schedule."""
+    start = np.floor(np.asarray(t) / CONTROL_PERIOD + 1e-9) * CONTROL_PERIOD
+    blend = np.interp(start, KNOTS, knots)
+    return np.where((start == 0.0) & (channel == "kick"), 0.0, blend)
 
 
 def plot(found: dict) -> None:
@@ -502,8 +550,8 @@ def plot(found: dict) -> None:
     fig, axes = plt.subplots(1, len(found), figsize=(5 * len(found), 3), squeeze=False)
     for ax, (channel, schedules) in zip(axes[0], found.items()):
         for sc, (_, knots) in schedules.items():
-            ax.plot(t, np.interp(t, KNOTS, knots), label=sc)
-        ax.set_title(channel)
+            ax.step(t, applied_blend(t, knots, channel), where="post", label=sc)
+        ax.set_title(channel + (" (NSSTC over the first step)" if channel == "kick" else ""))
         ax.set_xlabel("t [s]")
         ax.set_ylabel("surface_blend")
         ax.set_ylim(-0.05, 1.05)
