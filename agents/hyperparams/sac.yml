@@ -76,23 +76,23 @@ DPCraneGainSchedule-v0:
     baseline_subtracted: true
     observe_plant: true
     observe_progress: true
-    # The action is a residual (half the range each way) around an open-loop schedule:
-    # the one docs/LEVER_FRONTIER.md's "kick" search found on mismatch's search seeds
-    # (at commit fc5fac8, values as that page prints them): NSSTC over the first step,
-    # then constant gains and an F blend that rises at 2 s. Over the training mixture it
-    # earns more of this reward than the agents trained without it (agents/zoo/NOTES.md
-    # item 10).
+    # The action is a residual (scale 0.25 in normalised units, an eighth of each range
+    # each way) around an open-loop schedule: the one "kick" schedule (NSSTC over the
+    # first step, then constant gains and an F blend that rises at 2 s) that
+    # python -m tools.lever_prior found for the three target scenarios at once
+    # (docs/LEVER_PRIOR.md, whose block a test pins equal to this one;
+    # agents/zoo/NOTES.md items 10 and 11).
     prior:
       times: [0, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 6]
       values:
-        theta: [3, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57, 2.57]
-        gamma: [50, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8, 35.8]
-        lambda1: [30, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26, 4.26]
-        lambda2: [30, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7, 32.7]
-        lambda3: [20, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9, 14.9]
-        lambda4: [5, 0, 0, 0, 0, 0, 0, 0, 0, 0]
-        surface_blend: [0, 0.15, 0.27, 0.03, 0.08, 0.9, 0.89, 0.98, 0.49, 0.88]
-      scale: 0.5
+        theta: [3, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9]
+        gamma: [50, 10, 10, 10, 10, 10, 10, 10, 10, 10]
+        lambda1: [30, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85]
+        lambda2: [30, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99]
+        lambda3: [20, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5]
+        lambda4: [5, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928]
+        surface_blend: [0, 0.065, 0.13, 0.2, 0.03, 0.85, 0.96, 1, 0.72, 0.98]
+      scale: 0.25
   # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
   # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and the same
   # transitions and gradient steps as a 50 ms step cover five times the episodes. The
