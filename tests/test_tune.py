@@ -393,6 +393,7 @@ def test_two_workers_together_finish_exactly_the_requested_trials(tmp_path, kind
 def test_a_killed_workers_trial_is_failed_by_heartbeat_and_rerun(tmp_path):
     storage = f"sqlite:///{tmp_path / 'shared.db'}"
     victim = _worker(storage, tmp_path, 5, "--trial-delay", "120")
+    names = set(TINY_SPEC.space.names)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         time.sleep(0.3)
@@ -400,9 +401,9 @@ def test_a_killed_workers_trial_is_failed_by_heartbeat_and_rerun(tmp_path):
             running = _load(storage).get_trials(states=(TrialState.RUNNING,))
         except KeyError:  # study not created yet
             continue
-        # Wait for sampled trials: one killed between its creation and its sampling has
-        # no parameters to rerun (it is failed and retried with fresh ones).
-        if running and all(t.params for t in running):
+        # Wait for wholly sampled trials: one killed before all its parameters are drawn
+        # is retried with the ones it had and fresh draws of the rest.
+        if running and all(set(t.params) == names for t in running):
             break
     assert running, "the victim never started a trial"
     killed = sorted(t.number for t in running)
