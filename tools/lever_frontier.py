@@ -112,6 +112,13 @@ def agent_spec() -> TuningSpec:
     return TuningSpec.build(NSSTC.TUNABLES, TUNABLES, "safe")
 
 
+def agent_gain_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` of :data:`GAINS` in the agent's ranges."""
+    spec = agent_spec()
+    index = [spec.names.index(g) for g in GAINS]
+    return np.asarray(spec.low)[index], np.asarray(spec.high)[index]
+
+
 class ScheduleRunner:
     """Runs open-loop schedules on a scenario, one episode per (schedule, seed) pair, as
     one batch of the native vector env. A schedule is its six gains (constant) and its
@@ -230,10 +237,8 @@ class _Candidates:
     gains (mapped onto the agent's ranges) then the knots; for ``blend`` the knots alone."""
 
     def __init__(self, channel: str, table3: np.ndarray):
-        spec = agent_spec()
         self.channel = channel
-        self.low = np.array([spec.low[spec.names.index(g)] for g in GAINS])
-        self.high = np.array([spec.high[spec.names.index(g)] for g in GAINS])
+        self.low, self.high = agent_gain_bounds()
         self.table3 = table3
         knots = np.interp(KNOTS, (0.0, 1.0, 2.0, 6.0), (0.0, 0.3, 1.0, 1.0))
         if channel in GAIN_CHANNELS:
@@ -432,11 +437,7 @@ def _blend_section(results: dict, found: dict, p: dict, s: Search) -> list[str]:
 
 def _full_intro(s: Search) -> list[str]:
     population, elites, iterations = s.shape("full")
-    spec = agent_spec()
-    ranges = ", ".join(
-        f"{g} [{spec.low[spec.names.index(g)]:g}, {spec.high[spec.names.index(g)]:g}]"
-        for g in GAINS
-    )
+    ranges = ", ".join(f"{g} [{lo:g}, {hi:g}]" for g, lo, hi in zip(GAINS, *agent_gain_bounds()))
     return [
         "## The whole channel open-loop (`full`)",
         "",

@@ -32,7 +32,7 @@ from tools.lever_frontier import (
     Search,
     _adjusted,
     _result_rows,
-    agent_spec,
+    agent_gain_bounds,
     evaluate,
     search_jointly,
     table3_gains,
@@ -53,10 +53,7 @@ FENCE = "```yaml"
 def rounded(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The schedule as the page prints it: gains to three significant digits (kept in
     the agent's ranges), blends to two decimals."""
-    spec = agent_spec()
-    low = np.array([spec.low[spec.names.index(g)] for g in GAINS])
-    high = np.array([spec.high[spec.names.index(g)] for g in GAINS])
-    gains = np.clip([float(f"{v:.3g}") for v in gains], low, high)
+    gains = np.clip([float(f"{v:.3g}") for v in gains], *agent_gain_bounds())
     return gains, np.round(knots, 2)
 
 
