@@ -19,15 +19,20 @@ from crane_gym.vector import DPCraneVectorEnv
 #: signals; relative for large ones (a sliding variable of 1e3 differs in its last
 #: bits when a (N, 6) @ (6,) product takes another BLAS path than (1, 6) @ (6,)).
 TOL = 1e-12
+#: ... over a run of a thousand steps, where those last-bit differences grow through the
+#: sliding mode's switching (on one AMD EPYC machine to 6.5e-12 relative by step 842 of
+#: a bang-bang run): two orders of margin above that, and still far below what a
+#: difference in logic between the two paths gives.
+LONG_RUN_TOL = 1e-9
 N = 4
-def assert_tree_close(expected, actual, path="info"):
-    """Vector info dicts equal: same keys and masks, values within ``TOL``."""
+def assert_tree_close(expected, actual, path="info", tol=TOL):
+    """Vector info dicts equal: same keys and masks, values within ``tol``."""
     assert expected.keys() == actual.keys(), (path, sorted(expected), sorted(actual))
     for key, want in expected.items():
         got = actual[key]
         where = f"{path}[{key!r}]"
         if isinstance(want, dict):
-            assert_tree_close(want, got, where)
+            assert_tree_close(want, got, where, tol)
             continue
         assert isinstance(got, np.ndarray), where
         assert (got.dtype, got.shape) == (want.dtype, want.shape), where
@@ -40,7 +45,7 @@ def assert_tree_close(expected, actual, path="info"):
         elif want.dtype == bool:
             np.testing.assert_array_equal(got, want, err_msg=where)
         else:
-            np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=where)
+            np.testing.assert_allclose(got, want, rtol=tol, atol=tol, err_msg=where)
 
 
 def scalar_and_vector(env_id, n=N, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
@@ -60,9 +65,10 @@ def scalar_and_vector(env_id, n=N, autoreset_mode=AutoresetMode.NEXT_STEP, **kwa
 def run_pair(scalar, vector, steps, actions_fn, seed=0):
     """Step both with the same actions; returns the termination reasons seen and the
     numbers of terminations and truncations."""
+    tol = LONG_RUN_TOL if steps >= 1000 else TOL
     want, got = scalar.reset(seed=seed), vector.reset(seed=seed)
-    np.testing.assert_allclose(got[0], want[0], rtol=TOL, atol=TOL)
-    assert_tree_close(want[1], got[1], "reset info")
+    np.testing.assert_allclose(got[0], want[0], rtol=tol, atol=tol)
+    assert_tree_close(want[1], got[1], "reset info", tol)
     rng = np.random.default_rng(seed)
     reasons, ends = set(), np.zeros(2, dtype=int)
     for step in range(steps):
@@ -70,8 +76,8 @@ def run_pair(scalar, vector, steps, actions_fn, seed=0):
         want, got = scalar.step(actions), vector.step(actions)
         for name, w, g in zip(("obs", "reward", "terminated", "truncated"), want, got):
             assert g.shape == w.shape and g.dtype == w.dtype, (step, name)
-            np.testing.assert_allclose(g, w, rtol=TOL, atol=TOL, err_msg=f"step {step} {name}")
-        assert_tree_close(want[4], got[4], f"step {step} info")
+            np.testing.assert_allclose(g, w, rtol=tol, atol=tol, err_msg=f"step {step} {name}")
+        assert_tree_close(want[4], got[4], f"step {step} info", tol)
         ends += [want[2].sum(), want[3].sum()]
         reasons.update(r for r in want[4].get("termination_reason", []) if r)
     return reasons, ends
