@@ -88,7 +88,9 @@ class ZeroPolicy:
         self.action_size = int(action_size)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return np.zeros(self.action_size, dtype=np.float32), state
+        """Zeros of one action, or of one per row of a batch of observations."""
+        batch = np.shape(observation)[:-1] if np.ndim(observation) > 1 else ()
+        return np.zeros((*batch, self.action_size), dtype=np.float32), state
 
 
 def _to_float64(module, args):
@@ -340,14 +342,21 @@ def load_policy_spec(text: str, default_env: str | None = None) -> PolicySpec:
 PRIOR_PREFIX = "prior@"
 
 
-def _prior_spec(label: str, name: str) -> PolicySpec:
+def prior_model(name: str) -> tuple[Path, dict]:
+    """The saved model of ``prior@MODEL`` and its ``config.yml``, which must give the
+    env and its ``prior``."""
     path = model_file(Path(name[len(PRIOR_PREFIX) :]))
     if not path.is_file():
         raise ValueError(f"{name!r}: no saved model at {str(path)!r}")
     config = read_model_config(path)
-    env_kwargs = dict(config.get("env_kwargs") or {})
-    if "prior" not in env_kwargs or not config.get("env_id"):
+    if "prior" not in (config.get("env_kwargs") or {}) or not config.get("env_id"):
         raise ValueError(f"{name!r}: the model's config.yml has no env_id and env prior")
+    return path, config
+
+
+def _prior_spec(label: str, name: str) -> PolicySpec:
+    _, config = prior_model(name)
+    env_kwargs = dict(config["env_kwargs"])
     return PolicySpec(label or "prior", "prior", config["env_id"], env_kwargs, source=name)
 
 

@@ -13,7 +13,9 @@ model's mean return with its seeded bootstrap 95% interval, and the paired diffe
 of each further model to the first on the same episodes, in the return and, as shares
 of the first model's means, in the position error, the payload sway and the peak force
 (the env-step-grid metrics of the training-time evaluation), so a gain in return shows
-where it comes from. The benchmark's held-out seeds stay for the benchmark.
+where it comes from. ``prior@MODEL`` runs the zero action in the model's env, the
+open-loop schedule it acts around (``prior=``) alone, so a residual's model can be
+held against its own prior. The benchmark's held-out seeds stay for the benchmark.
 """
 
 from __future__ import annotations
@@ -27,7 +29,15 @@ import numpy as np
 from .callbacks import evaluate_on_seeds
 from .config import config_from_entry
 from .envs import find_vecnormalize, make_eval_env
-from .policies import check_model_files, load_model, model_file, read_model_config
+from .policies import (
+    PRIOR_PREFIX,
+    ZeroPolicy,
+    check_model_files,
+    load_model,
+    model_file,
+    prior_model,
+    read_model_config,
+)
 from .scenarios import BENCHMARK_SEED_START, VALIDATION_SEED_START
 from .stats import mean_ci, paired_difference, paired_relative_difference
 
@@ -48,11 +58,17 @@ def _env_of(model_path: Path, config: dict, episodes: int):
 
 
 def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
-    """``(returns, metric_rows)`` of the model at ``model_path`` on seeds ``seed_start``
-    (default :data:`VALIDATION_SEED_START`) onward, one per episode, as
+    """``(returns, metric_rows)`` of the model at ``model_path`` (or, for
+    ``prior@MODEL``, of its prior alone) on seeds ``seed_start`` (default
+    :data:`VALIDATION_SEED_START`) onward, one per episode, as
     :func:`agents.callbacks.evaluate_on_seeds` gives them."""
-    path = model_file(Path(model_path))
-    config = read_model_config(path)
+    text = str(model_path)
+    prior_only = text.startswith(PRIOR_PREFIX)
+    if prior_only:
+        path, config = prior_model(text)
+    else:
+        path = model_file(Path(text))
+        config = read_model_config(path)
     check_model_files(path, config)
     start = VALIDATION_SEED_START if seed_start is None else int(seed_start)
     if start + episodes > BENCHMARK_SEED_START:
@@ -62,7 +78,9 @@ def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
         )
     venv = _env_of(path, config, episodes)
     try:
-        model = load_model(path, config).model
+        model = (
+            ZeroPolicy(venv.action_space.shape[0]) if prior_only else load_model(path, config).model
+        )
         returns, _, rows = evaluate_on_seeds(model, venv, range(start, start + episodes))
     finally:
         venv.close()
@@ -71,7 +89,9 @@ def validate(model_path, episodes: int = DEFAULT_EPISODES, seed_start=None):
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
-    p.add_argument("models", nargs="+", help="model.zip files or folders holding one")
+    p.add_argument(
+        "models", nargs="+", help="model.zip files or folders holding one, or prior@MODEL"
+    )
     p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES)
     p.add_argument("--seed-start", type=int, default=VALIDATION_SEED_START)
     return p

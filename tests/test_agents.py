@@ -478,3 +478,18 @@ def test_validate_prints_the_paired_change_in_return_and_in_the_motion_terms(cap
     assert "return +0.000 [+0.000, +0.000]" in line
     for term in TERMS:
         assert f"{term} +0.0% [+0.0%, +0.0%]" in line
+
+
+def test_validate_runs_a_models_prior_alone_and_refuses_a_model_without_one(capsys):
+    """``prior@MODEL``: the zero action in the model's training-time evaluation env."""
+    from agents import ZOO_DIR
+    from agents.validate import main as validate_main
+    from agents.validate import validate
+
+    schedule = ZOO_DIR / "DPCraneGainSchedule-v0"
+    prior, rows = validate(f"prior@{schedule}", 3)
+    model, _ = validate(schedule, 3)
+    assert len(rows) == 3 and np.all(np.isfinite(prior))
+    assert not np.allclose(prior, model), "the model's residual moves its return"
+    assert validate_main([f"prior@{ZOO_DIR / 'DPCraneTuning-v0'}", "--episodes", "3"]) == 2
+    assert "env prior" in capsys.readouterr().err
