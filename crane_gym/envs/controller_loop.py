@@ -669,7 +669,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     values at the knot times, piecewise linear, and the env applies
     ``clip(p(t) + s * a, -1, 1)`` in normalised units, so the zero action plays the
     schedule and the agent learns a residual around it (the shipped gain-schedule
-    agent's, ``agents/hyperparams/sac.yml``).
+    agent's, ``agents/hyperparams/sac.yml``); ``s`` is one number, or a mapping that
+    gives each tunable its own.
 
     ``gym.make("DPCraneTuning-v0", tunables=("theta", "gamma", "surface_blend"),
     ranges={"gamma": (5, 80)}, reward="tracking")``; the entry point is
@@ -684,7 +685,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     * v0: initial release. Added since, without changing the default observation:
       the ``surface_blend`` tunable, ``ranges="safe"``, ``reward=`` (default
       ``"paper"``; it was the crane's reward per step), ``baseline_subtracted=``,
-      ``observe_plant=``, ``observe_progress=``, ``prior=``.
+      ``observe_plant=``, ``observe_progress=``, ``prior=`` (its ``scale`` since also per tunable).
     """
 
     def __init__(

@@ -218,7 +218,9 @@ class SchedulePrior:
     piecewise linear, held after the last knot; an unnamed one sits at its default.
     The env applies ``clip(p(t) + s * a, -1, 1)`` in normalised units, ``p(t)`` the
     schedule at the step's start and ``a`` the agent's action, so the zero action
-    plays the schedule. Values must lie inside the tunable's range.
+    plays the schedule. Values must lie inside the tunable's range. ``s`` is one
+    number for all tunables, or a mapping that gives each tunable its own (a wider
+    reach on one of them than on the others).
     """
 
     def __init__(self, spec: TuningSpec, defaults: Mapping[str, float], prior: Mapping):
@@ -232,9 +234,7 @@ class SchedulePrior:
             raise ValueError(f"prior times must be finite numbers, got {prior['times']!r}")
         if times[0] != 0.0 or (np.diff(times) <= 0).any():
             raise ValueError(f"prior times must start at 0 and increase, got {times.tolist()}")
-        self.scale = float(prior.get("scale", 1.0))
-        if not (np.isfinite(self.scale) and self.scale > 0):
-            raise ValueError(f"prior scale must be finite and > 0, got {prior.get('scale')!r}")
+        self.scale = self._scales(spec, prior.get("scale", 1.0))
         values = prior["values"]
         unknown = sorted(set(values) - set(spec.names)) if isinstance(values, Mapping) else None
         if unknown is None or unknown:
@@ -252,6 +252,22 @@ class SchedulePrior:
                 )
             columns.append(v)
         self._normalized = spec.normalized(dict(zip(spec.names, columns)))  # (knots, k)
+
+    @staticmethod
+    def _scales(spec: TuningSpec, scale) -> np.ndarray:
+        """``(k,)`` residual scales: one number for all tunables, or one per tunable
+        (a mapping that names each of them)."""
+        if isinstance(scale, Mapping):
+            if set(scale) != set(spec.names):
+                raise ValueError(f"prior scale must name each of {spec.names}: {dict(scale)!r}")
+            scale = [scale[name] for name in spec.names]
+        try:
+            values = np.broadcast_to(np.asarray(scale, dtype=np.float64), (spec.size,))
+        except (TypeError, ValueError):
+            raise ValueError(f"prior scale must be a number or a mapping, got {scale!r}") from None
+        if not (np.isfinite(values).all() and (values > 0).all()):
+            raise ValueError(f"prior scale must be finite and > 0, got {scale!r}")
+        return values.copy()
 
     def actions(self, actions, time) -> np.ndarray:
         """``(N, k)`` env actions for agent ``actions`` at step start times ``time`` (N,)."""
