@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import crane_gym  # noqa: F401  (registers the ids)
-from baselines import make_controller
+from baselines import NSSTC, make_controller
 from baselines.design import designed_surface
 from baselines.envs import make_tuning_env, make_tuning_vector
 from baselines.params import TABLE3_STATE_FEEDBACK
@@ -346,6 +346,27 @@ def test_the_zero_action_plays_the_prior_and_an_action_moves_around_it():
     assert seen[9][1] == pytest.approx(1.0)  # 0.8 is 0.6 normalised; + 0.5 * 1, clipped
 
 
+#: DPCraneGainSchedule-v0 tunes every NSSTC tunable.
+TUNABLE_NAMES = NSSTC.TUNABLES
+
+
+def test_a_prior_can_give_each_tunable_its_own_reach():
+    """With a scale per tunable, the same action moves the blend by its own share of its
+    range and lambda1 by its own."""
+    scale = {**dict.fromkeys(TUNABLE_NAMES, 0.1), "surface_blend": 0.6}
+    env = gym.make(
+        "DPCraneGainSchedule-v0", prior={**PRIOR, "scale": scale}, control_period=0.25
+    ).unwrapped
+    env.reset(seed=0)
+    assert env.tuning.names == TUNABLE_NAMES
+    env.step(-np.ones(7, dtype=np.float32))  # at 0 s: lambda1 30, blend 0 in the prior
+    c, low, high = env.controller, env.tuning.low, env.tuning.high
+    assert c.lambda1.item() == pytest.approx(30.0 - 0.1 * 0.5 * (high[2] - low[2]))
+    assert c.surface_blend.item() == pytest.approx(0.0)  # clipped at the range's bottom
+    env.step(np.ones(7, dtype=np.float32))  # at 0.25 s: blend 0.1 in the prior
+    assert c.surface_blend.item() == pytest.approx(0.1 + 0.6 * 0.5 * (high[6] - low[6]))
+
+
 @pytest.mark.parametrize(
     ("prior", "match"),
     [
@@ -353,6 +374,9 @@ def test_the_zero_action_plays_the_prior_and_an_action_moves_around_it():
         ({**PRIOR, "times": [0.5, 1.0, 2.0]}, "start at 0 and increase"),
         ({**PRIOR, "times": [0.0, 1.0, 1.0]}, "start at 0 and increase"),
         ({**PRIOR, "scale": 0.0}, "scale must be finite and > 0"),
+        ({**PRIOR, "scale": {"surface_blend": 0.5}}, "scale must name each of"),
+        ({**PRIOR, "scale": dict.fromkeys(TUNABLE_NAMES, -1.0)}, "finite and > 0"),
+        ({**PRIOR, "scale": "wide"}, "a number or a mapping"),
         ({**PRIOR, "values": {"kappa": [1, 2, 3]}}, "must map tunables"),
         ({**PRIOR, "values": {"lambda1": [1.0, 2.0]}}, "must be 3 finite numbers"),
         ({**PRIOR, "values": {"theta": [3.0, 4.0, 3.0]}}, r"must lie in its range \[2, 3\]"),
@@ -831,3 +855,125 @@ def test_the_frontier_figure_draws_the_blend_as_applied():
     held = np.interp([0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 9.0], lf.KNOTS, knots)
     np.testing.assert_allclose(lf.applied_blend(t, knots, "full"), held)
     np.testing.assert_allclose(lf.applied_blend(t, knots, "kick"), [0, 0, *held[2:]])
+
+
+# How far the channel reaches (tools/lever_ceiling.py) ----------------------------------
+def test_the_ceilings_prior_plays_the_agents_prior_through_the_varying_gains_path():
+    """The ceiling page's prior row (rebuilt from docs/LEVER_PRIOR.md, run with the gains
+    given per gain knot) is the episode the agent's env plays under the zero action."""
+    import yaml
+
+    from crane_gym.metrics import episode_metrics
+    from tools import lever_ceiling as lc
+    from tools import lever_frontier as lf
+
+    gains, knots = lc.prior_schedule()
+    runner = lf.ScheduleRunner("paper-nonzero", 1)
+    try:
+        record = runner.run(
+            knots[None], [9], lc._as_varying(gains)[None], np.array([True]), lc.GAIN_KNOTS
+        )
+    finally:
+        runner.close()
+    mine = episode_metrics(record.trajectory(0))
+    assert lc.window_parts(record.trajectory(0)).sum() == pytest.approx(mine["mae_position"])
+    entry = yaml.safe_load((lc.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
+    env_kwargs = entry["DPCraneGainSchedule-v0"]["env_kwargs"]
+    env = _vector(
+        "DPCraneGainSchedule-v0",
+        1,
+        scenario="paper-nonzero",
+        control_period=lf.CONTROL_PERIOD,
+        prior=env_kwargs["prior"],
+    )
+    played, _ = run_batch(env, [9], lambda obs: np.zeros((1, 7)), record_internals=())
+    theirs = episode_metrics(played.trajectory(0))
+    for name in lf.CRITERIA:
+        assert mine[name] == pytest.approx(theirs[name], rel=1e-9)
+
+
+def test_gains_given_per_knot_are_piecewise_linear_in_time(monkeypatch):
+    """The runner hands the env each gain interpolated through its knots at every step."""
+    from tools import lever_frontier as lf
+
+    seen = []
+
+    def fake_run_batch(env, seeds, predict, record_internals=()):
+        for _ in range(3):
+            seen.append(predict(None))
+        return None, None
+
+    monkeypatch.setattr(lf, "run_batch", fake_run_batch)
+    runner = lf.ScheduleRunner("paper-zero", 1)
+    try:
+        gains = np.tile(lf.table3_gains()[:, None], (1, 2))
+        gains[1] = (10.0, 60.0)  # gamma from 10 at 0.25 s to 60 at 0.75 s
+        runner.run(np.zeros((1, len(lf.KNOTS))), [0], gains[None], None, (0.25, 0.75))
+        spec = runner.env.tuning
+    finally:
+        runner.close()
+    gamma = [spec.values(a)["gamma"] for a in seen]
+    assert np.ravel(gamma) == pytest.approx([10.0, 10.0, 35.0])  # at 0, 0.25 and 0.5 s
+
+
+def test_the_ceiling_page_has_its_sections_and_names_its_command():
+    from tools import lever_ceiling as lc
+    from tools import lever_frontier as lf
+
+    rng = np.random.default_rng(0)
+    c = lc.Ceiling(eval_seeds=12)
+    nsstc = {m: 1.0 + rng.random(12) for m in lf.CRITERIA}
+    cells = {
+        row: {m: lf._paired(nsstc[m] * (0.7 if row == lc.ROWS[2] else 0.9), nsstc[m], 0)
+              for m in lf.CRITERIA}
+        for row in lc.ROWS[1:]
+    }  # fmt: skip
+    windows = {row: np.full(len(lc.WINDOWS) - 1, 0.01 * (3 - j)) for j, row in enumerate(lc.ROWS)}
+    results = {"paper-zero": {"cells": cells, "windows": windows}}
+    found = {"paper-zero": lc.prior_schedule()}
+    found["paper-zero"] = (lc._as_varying(found["paper-zero"][0]), found["paper-zero"][1])
+    text = lc.page(results, found, c, 1.0)
+    assert f"Generated by `{lc.COMMAND}`" in text
+    for heading in ("## Where the position error lies", "## The schedules found"):
+        assert heading in text
+    assert "| paper-zero | this page's schedule | -30 %" in text
+    assert f"(figures/{lc.FIGURE.name})" in text
+    assert text.count("| theta at ") == len(lc.GAIN_KNOTS)
+    # Both cut a hundredth in each of five windows, two of them after 3 s.
+    assert "paper-zero: the prior's 40%, this page's schedule's 40%" in text
+
+
+def test_the_late_share_of_a_cut_needs_a_cut_in_every_window():
+    from tools import lever_ceiling as lc
+
+    windows = {"NSSTC": np.array([1.0, 1.0, 1.0, 2.0, 2.0]), "the prior": np.ones(5)}
+    assert lc._late_share(windows, "the prior") == pytest.approx(1.0)
+    windows["the prior"] = np.array([1.0, 1.0, 1.0, 2.2, 1.0])  # worse in one window
+    assert lc._late_share(windows, "the prior") is None
+
+
+def test_a_prior_gives_back_the_kick_schedule_it_was_made_from():
+    from tools import lever_prior
+
+    gains = np.array([2.9, 10.0, 5.85, 9.99, 16.5, 0.928])
+    knots = np.array([0.4, 0.13, 0.2, 0.03, 0.85, 0.96, 1.0, 0.72, 0.98])
+    back_gains, back_knots = lever_prior.schedule_of(lever_prior.as_prior(gains, knots))
+    assert back_gains == pytest.approx(gains)
+    assert back_knots == pytest.approx(knots, abs=1e-4)  # the prior keeps 4 decimals
+
+
+def test_the_frontier_and_ceiling_figures_draw_one_panel_per_entry(tmp_path, monkeypatch):
+    import matplotlib.image
+
+    from tools import lever_ceiling as lc
+    from tools import lever_frontier as lf
+
+    knots = np.linspace(0.0, 1.0, len(lf.KNOTS))
+    monkeypatch.setattr(lf, "FIGURE", tmp_path / "frontier.png")
+    lf.plot({"blend": {"paper-zero": (None, knots)}, "kick": {"paper-zero": (None, knots)}})
+    t = np.linspace(0.0, 10.0, 11)
+    results = {sc: {"t": t, "curves": np.ones((len(lc.ROWS), t.size))} for sc in ("a", "b", "c")}
+    lc.plot(results, tmp_path / "ceiling.png")
+    frontier = matplotlib.image.imread(tmp_path / "frontier.png")
+    ceiling = matplotlib.image.imread(tmp_path / "ceiling.png")
+    assert frontier.shape[1] == 2 * 5 * 120 and ceiling.shape[1] == 3 * 5 * 120  # 5 in each

@@ -121,9 +121,10 @@ def agent_gain_bounds() -> tuple[np.ndarray, np.ndarray]:
 
 class ScheduleRunner:
     """Runs open-loop schedules on a scenario, one episode per (schedule, seed) pair, as
-    one batch of the native vector env. A schedule is its six gains (constant) and its
-    ``surface_blend`` at each knot; the env's ranges are the defaults, wide enough for
-    Table 3, the agent's ranges and the best fixed gains alike."""
+    one batch of the native vector env. A schedule is its six gains (constant, or
+    piecewise linear in time, :meth:`run`) and its ``surface_blend`` at each knot; the
+    env's ranges are the defaults, wide enough for Table 3, the agent's ranges and the
+    best fixed gains alike."""
 
     def __init__(self, scenario: str, num_envs: int):
         self.env = gym.make_vec(
@@ -139,35 +140,40 @@ class ScheduleRunner:
         self.horizon = float(self.env.episode_duration)  # [s], for a stopped episode's cost
         self.table3 = table3_gains()
 
-    def run(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None):
+    def run(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None, gain_knots=None):
         """The batch record of the schedules. ``schedules``: ``(num_envs, len(KNOTS))``
         blends in [0, 1]; ``gains``: ``(num_envs, 6)`` values of :data:`GAINS` (default
-        Table 3's; with a row of zero blends that is NSSTC alone); ``nsstc_start``:
-        ``(num_envs,)`` bools, the rows that run NSSTC alone over the first agent step
-        (the ``kick`` channel)."""
+        Table 3's; with a row of zero blends that is NSSTC alone), or with ``gain_knots``
+        (times [s]) ``(num_envs, 6, len(gain_knots))``, each gain piecewise linear
+        through its values there and held before the first and after the last (like the
+        blend); ``nsstc_start``: ``(num_envs,)`` bools, the rows that
+        run NSSTC alone over the first agent step (the ``kick`` channel)."""
         spec = self.env.tuning
         gains = np.tile(self.table3, (self.num_envs, 1)) if gains is None else gains
+        if gain_knots is None:
+            gains, gain_knots = gains[:, :, None], (0.0,)
         start = np.zeros(self.num_envs, bool) if nsstc_start is None else nsstc_start
-        later = dict(zip(GAINS, gains.T))
-        first = dict(zip(GAINS, np.where(start[:, None], self.table3, gains).T))
         steps = [0]
 
         def predict(obs):
             t = steps[0] * CONTROL_PERIOD
             steps[0] += 1
             blend = np.array([np.interp(t, KNOTS, row) for row in schedules])
+            weights = [np.interp(t, gain_knots, unit) for unit in np.eye(len(gain_knots))]
+            now = gains @ np.asarray(weights)
             if t == 0.0:  # the nsstc_start rows run NSSTC alone over the first step
-                return spec.normalized({**first, "surface_blend": np.where(start, 0.0, blend)})
-            return spec.normalized({**later, "surface_blend": blend})
+                now = np.where(start[:, None], self.table3, now)
+                blend = np.where(start, 0.0, blend)
+            return spec.normalized({**dict(zip(GAINS, now.T)), "surface_blend": blend})
 
         record, _ = run_batch(self.env, seeds, predict, record_internals=())
         return record
 
-    def metrics(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None):
+    def metrics(self, schedules: np.ndarray, seeds, gains=None, nsstc_start=None, gain_knots=None):
         """Each of :data:`METRICS` of :meth:`run` as a ``(num_envs,)`` array. The rows
         are blocks of one episode per seed, the first block NSSTC's: the agent's cost
         prices each row's excess over NSSTC's episode on the same seed."""
-        record = self.run(schedules, seeds, gains, nsstc_start)
+        record = self.run(schedules, seeds, gains, nsstc_start, gain_knots)
         rows = [cost_metrics(record.trajectory(i), self.horizon) for i in range(self.num_envs)]
         n_seeds = _block_size(seeds)
         for i, row in enumerate(rows):
@@ -232,6 +238,13 @@ def _full_score(
     return cost_over_tuned + penalty * (position + payload + peak)
 
 
+def unit_gains(gains: np.ndarray) -> np.ndarray:
+    """``gains`` (``(6,)`` values of :data:`GAINS`) as points of the agent's ranges mapped
+    onto [0, 1], clipped into them."""
+    low, high = agent_gain_bounds()
+    return (np.clip(gains, low, high) - low) / (high - low)
+
+
 class _Candidates:
     """A channel's candidates as points of the unit cube: for the gain channels the six
     gains (mapped onto the agent's ranges) then the knots; for ``blend`` the knots alone."""
@@ -242,7 +255,7 @@ class _Candidates:
         self.table3 = table3
         knots = np.interp(KNOTS, (0.0, 1.0, 2.0, 6.0), (0.0, 0.3, 1.0, 1.0))
         if channel in GAIN_CHANNELS:
-            unit = (np.clip(table3, self.low, self.high) - self.low) / (self.high - self.low)
+            unit = unit_gains(table3)
             self.mean = np.concatenate([unit, knots])
             self.spread = np.concatenate([np.full(len(GAINS), 0.25), np.full(len(KNOTS), 0.35)])
         else:
@@ -302,30 +315,45 @@ def search(scenario: str, s: Search, channel: str = "blend") -> tuple[np.ndarray
 def search_jointly(scenarios, s: Search, channel: str) -> tuple[np.ndarray, np.ndarray]:
     """One ``(gains, knots)`` for all ``scenarios``: the cross-entropy search on the mean
     of their scores, so a miss on any one of them is penalised (one scenario: :func:`search`)."""
-    population, n_elites, iterations = s.shape(channel)
     scorers = []
     try:
         for scenario in scenarios:
             scorers.append(_ScenarioScorer(scenario, s, channel))
         space = _Candidates(channel, table3_gains())
-        rng = np.random.default_rng(s.seed)
-        mean, spread = space.mean, space.spread
-        best, best_score = mean, np.inf
-        for _ in range(iterations):
-            noise = rng.standard_normal((population, mean.size))
-            candidates = np.clip(mean + spread * noise, 0.0, 1.0)
+
+        def score(candidates):
             gains, knots = space.split(candidates)
-            score = np.mean([scorer(gains, knots) for scorer in scorers], axis=0)
-            order = np.argsort(score)
-            if score[order[0]] < best_score:
-                best, best_score = candidates[order[0]], score[order[0]]
-            elites = candidates[order[:n_elites]]
-            mean, spread = elites.mean(axis=0), np.maximum(elites.std(axis=0), 0.05)
+            return np.mean([scorer(gains, knots) for scorer in scorers], axis=0)
+
+        best = cross_entropy(score, space.mean, space.spread, s.shape(channel), s.seed)
     finally:
         for scorer in scorers:
             scorer.close()
     gains, knots = space.split(best[None])
     return gains[0], knots[0]
+
+
+def cross_entropy(score, mean, spread, shape, seed, include_start=False) -> np.ndarray:
+    """The best point of the unit cube the cross-entropy method finds for ``score``
+    (``(n, dim)`` points to ``(n,)``, lower is better): ``shape`` is ``(population,
+    elites, iterations)``; each round samples around the elites' mean and spread (at
+    least 0.05). ``include_start``: the first round's first candidate is ``mean`` itself,
+    so the result scores no worse than the start."""
+    population, n_elites, iterations = shape
+    rng = np.random.default_rng(seed)
+    best, best_score = mean, np.inf
+    for round_ in range(iterations):
+        noise = rng.standard_normal((population, mean.size))
+        candidates = np.clip(mean + spread * noise, 0.0, 1.0)
+        if include_start and round_ == 0:
+            candidates[0] = mean
+        values = score(candidates)
+        order = np.argsort(values)
+        if values[order[0]] < best_score:
+            best, best_score = candidates[order[0]], values[order[0]]
+        elites = candidates[order[:n_elites]]
+        mean, spread = elites.mean(axis=0), np.maximum(elites.std(axis=0), 0.05)
+    return best
 
 
 def _paired(mine: np.ndarray, reference: np.ndarray, seed: int) -> dict:
@@ -541,27 +569,41 @@ def applied_blend(t: np.ndarray, knots: np.ndarray, channel: str) -> np.ndarray:
     return np.where((start == 0.0) & (channel == "kick"), 0.0, blend)
 
 
-def plot(found: dict) -> None:
+def figure_row(n: int):
+    """A figure of ``n`` panels side by side, and its axes (the lever pages' figures)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig, axes = plt.subplots(1, n, figsize=(5 * n, 3), squeeze=False)
+    return fig, axes[0]
+
+
+def save_figure(fig, axes, path: Path) -> None:
+    """Each panel's legend and grid, then the figure to ``path``."""
+    import matplotlib.pyplot as plt
+
+    for ax in axes:
+        ax.legend()
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot(found: dict) -> None:
     t = np.linspace(0.0, 10.0, 401)
-    fig, axes = plt.subplots(1, len(found), figsize=(5 * len(found), 3), squeeze=False)
-    for ax, (channel, schedules) in zip(axes[0], found.items()):
+    fig, axes = figure_row(len(found))
+    for ax, (channel, schedules) in zip(axes, found.items()):
         for sc, (_, knots) in schedules.items():
             ax.step(t, applied_blend(t, knots, channel), where="post", label=sc)
         ax.set_title(channel + (" (NSSTC over the first step)" if channel == "kick" else ""))
         ax.set_xlabel("t [s]")
         ax.set_ylabel("surface_blend")
         ax.set_ylim(-0.05, 1.05)
-        ax.legend()
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    FIGURE.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(FIGURE, dpi=120)
-    plt.close(fig)
+    save_figure(fig, axes, FIGURE)
 
 
 def main(argv=None) -> int:

@@ -74,6 +74,19 @@ def as_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
     return {"times": times, "values": values}
 
 
+def schedule_of(prior: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The ``kick`` schedule ``(gains, knots)`` a ``prior=`` holds (the inverse of
+    :func:`as_prior`): its gains from the second step on, its blend at the knots after
+    the first, and at 0 s the value on the line through its blend at
+    :data:`CONTROL_PERIOD` and at the second knot (where :func:`as_prior` took it from)."""
+    times, values = prior["times"], prior["values"]
+    gains = np.array([values[g][1] for g in GAINS], dtype=float)
+    blend = np.interp(KNOTS[1:], times, values["surface_blend"])
+    at_step = float(np.interp(CONTROL_PERIOD, times, values["surface_blend"]))
+    first = blend[0] + (at_step - blend[0]) * KNOTS[1] / (KNOTS[1] - CONTROL_PERIOD)
+    return gains, np.concatenate([[np.clip(first, 0.0, 1.0)], blend])
+
+
 def _flow(values) -> str:
     return "[" + ", ".join(f"{v:g}" for v in values) + "]"
 

@@ -1,0 +1,366 @@
+"""How far the gain-schedule channel moves the position error: ``python -m tools.lever_ceiling``.
+
+The gain-schedule agent's target asks, on each of paper-zero, paper-nonzero and
+mismatch, for a position MAE at least 20 % below NSSTC's at a payload MAE significantly
+lower and a peak force not significantly larger. ``tools.lever_frontier`` searches
+open-loop schedules of constant gains per scenario and ``tools.lever_prior`` one
+schedule for all three (the agent's prior). This tool widens the family and asks how far
+the position error can go under those constraints: each of the six gains piecewise
+linear through :data:`GAIN_KNOTS`, ``surface_blend`` through the frontier's knots, NSSTC
+alone over the first agent step (the ``kick`` form, so the initial force kick is
+NSSTC's). It searches each scenario on its own by the frontier's cross-entropy method,
+started from the prior, scored by the position change with the frontier's penalties for
+a payload MAE not 2 % below NSSTC's or a peak above it (the positioning cost against the
+best fixed gains, the target's fourth criterion, is left out: the question is the
+position error's reach). What a search finds is what the family reaches as far as the
+search goes, not a bound. The family is narrower in time than a policy that picks its
+gains every step, and wider in amplitude than the shipped agent, whose residual moves
+each tunable by an eighth of its range around the prior.
+
+The page runs NSSTC, the prior and each scenario's schedule on validation seeds
+(``VALIDATION_SEED_START`` onward; the benchmark's held-out seeds stay unseen), and
+splits their position MAE over time windows to show where each cut lies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+
+from agents.scenarios import TUNE_SEED_START, VALIDATION_SEED_START
+from agents.verdicts import LEVER_POSITION_GAIN, LEVER_SCENARIOS, percent_text
+from crane_gym.metrics import episode_metrics
+from tools.lever_frontier import (
+    CONTROL_PERIOD,
+    CRITERIA,
+    GAINS,
+    KNOTS,
+    PAYLOAD_MARGIN,
+    ROOT,
+    ScheduleRunner,
+    _adjusted,
+    _meets,
+    _nsstc_start,
+    _paired,
+    _score,
+    agent_gain_bounds,
+    cross_entropy,
+    figure_row,
+    save_figure,
+    table3_gains,
+    unit_gains,
+)
+from tools.lever_prior import DOC as PRIOR_DOC
+from tools.lever_prior import PENALTY, page_prior, schedule_of
+
+COMMAND = "python -m tools.lever_ceiling"
+DOC = ROOT / "docs" / "LEVER_CEILING.md"
+FIGURE = ROOT / "docs" / "figures" / "lever_ceiling.png"
+#: Times [s] each gain is piecewise linear through (it holds its last value after 4 s).
+GAIN_KNOTS = (0.25, 1.5, 4.0)
+#: Edges [s] of the time windows the page splits the position MAE into (10 s episodes).
+WINDOWS = (0.0, 1.0, 2.0, 3.0, 5.0, 10.0)
+#: The page counts the part of a cut after this time [s] as late.
+LATE = 3.0
+ROWS = ("NSSTC", "the prior", "this page's schedule")
+
+
+@dataclass(frozen=True)
+class Ceiling:
+    population: int = 32
+    elites: int = 8
+    iterations: int = 40
+    search_seeds: int = 12  # per candidate, paper cases: their payload sway varies by seed
+    mismatch_search_seeds: int = 32  # a plant per seed: sway and peak vary much between plants
+    eval_seeds: int = 100
+    seed: int = 0
+    penalty: float = PENALTY  # per unit share by which a candidate misses a constraint
+    gain_spread: float = 0.15  # the first round's spread around the prior, unit cube
+    blend_spread: float = 0.2
+
+
+def prior_schedule() -> tuple[np.ndarray, np.ndarray]:
+    """The agent's prior (the block of docs/LEVER_PRIOR.md) as ``(gains, knots)``."""
+    return schedule_of(page_prior(PRIOR_DOC.read_text()))
+
+
+class _Space:
+    """Candidates as points of the unit cube: the six gains at each of :data:`GAIN_KNOTS`
+    (on the agent's ranges), then the blend at each of :data:`KNOTS`."""
+
+    def __init__(self, c: Ceiling):
+        self.low, self.high = agent_gain_bounds()
+        gains, knots = prior_schedule()
+        unit = unit_gains(gains)
+        self.mean = np.concatenate([np.repeat(unit, len(GAIN_KNOTS)), knots])
+        self.spread = np.concatenate(
+            [
+                np.full(unit.size * len(GAIN_KNOTS), c.gain_spread),
+                np.full(len(KNOTS), c.blend_spread),
+            ]
+        )
+
+    def split(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(gains (n, 6, len(GAIN_KNOTS)), knots (n, len(KNOTS)))`` of ``(n, dim)`` points."""
+        size = len(GAINS) * len(GAIN_KNOTS)
+        unit = points[:, :size].reshape(-1, len(GAINS), len(GAIN_KNOTS))
+        return self.low[:, None] + unit * (self.high - self.low)[:, None], points[:, size:]
+
+
+def _as_varying(gains: np.ndarray) -> np.ndarray:
+    """Constant gains ``(6,)`` as the family's ``(6, len(GAIN_KNOTS))``."""
+    return np.repeat(np.asarray(gains, float)[:, None], len(GAIN_KNOTS), axis=1)
+
+
+def _batch(sets, n: int):
+    """``(gains, knots, nsstc_start)`` of one block of ``n`` rows per ``(gains, knots)``
+    set; the first set is NSSTC, the others start as NSSTC (the kick form)."""
+    gains = np.concatenate([np.repeat(g[None], n, axis=0) for g, _ in sets])
+    knots = np.concatenate([np.repeat(k[None], n, axis=0) for _, k in sets])
+    start = _nsstc_start("kick", n, (len(sets) - 1) * n)
+    return gains, knots, start
+
+
+def nsstc_set() -> tuple[np.ndarray, np.ndarray]:
+    return _as_varying(table3_gains()), np.zeros(len(KNOTS))
+
+
+def search(scenario: str, c: Ceiling) -> tuple[np.ndarray, np.ndarray]:
+    """The best ``(gains, knots)`` of the family on ``scenario``'s search seeds."""
+    space = _Space(c)
+    n = c.mismatch_search_seeds if scenario == "mismatch" else c.search_seeds
+    seeds = np.tile(TUNE_SEED_START + np.arange(n), c.population + 1)
+    runner = ScheduleRunner(scenario, (c.population + 1) * n)
+
+    def score(points):
+        gains, knots = space.split(points)
+        sets = [nsstc_set(), *zip(gains, knots)]
+        g, k, start = _batch(sets, n)
+        values = runner.metrics(k, seeds, g, start, GAIN_KNOTS)
+        means = {m: values[m].reshape(-1, n).mean(axis=1) for m in CRITERIA}
+        return _score({m: means[m][1:] / means[m][0] - 1.0 for m in CRITERIA}, c.penalty)
+
+    try:
+        shape = (c.population, c.elites, c.iterations)
+        best = cross_entropy(score, space.mean, space.spread, shape, c.seed, include_start=True)
+    finally:
+        runner.close()
+    gains, knots = space.split(best[None])
+    return gains[0], knots[0]
+
+
+def window_parts(traj, edges=WINDOWS) -> np.ndarray:
+    """The position MAE of ``traj`` split over the time windows between ``edges``: each
+    part sums ``|x - x_d|`` over the window's samples divided by all samples, so the
+    parts of windows that cover the episode sum to its MAE."""
+    error = np.abs(traj.position_error)
+    window = np.digitize(traj.t, edges[1:-1])
+    return np.bincount(window, weights=error, minlength=len(edges) - 1) / error.size
+
+
+def evaluate(scenario: str, found, c: Ceiling) -> dict:
+    """NSSTC, the prior and ``found`` on the validation seeds: the paired cells of the
+    prior and of ``found`` against NSSTC, each's mean window parts, and each's mean
+    distance to the target on the record's time grid (for the figure)."""
+    n = c.eval_seeds
+    gains, knots = prior_schedule()
+    sets = [nsstc_set(), (_as_varying(gains), knots), found]
+    g, k, start = _batch(sets, n)
+    seeds = np.tile(VALIDATION_SEED_START + np.arange(n), len(sets))
+    runner = ScheduleRunner(scenario, len(sets) * n)
+    try:
+        record = runner.run(k, seeds, g, start, GAIN_KNOTS)
+    finally:
+        runner.close()
+    trajectories = [record.trajectory(i) for i in range(len(sets) * n)]
+    metrics = [_criteria(tr) for tr in trajectories]
+    parts = np.array([window_parts(tr) for tr in trajectories]).reshape(len(sets), n, -1)
+    values = {m: np.array([r[m] for r in metrics]).reshape(len(sets), n) for m in CRITERIA}
+    cells = {
+        row: {m: _paired(values[m][j], values[m][0], c.seed) for m in CRITERIA}
+        for j, row in enumerate(ROWS[1:], start=1)
+    }
+    curves = np.nanmean(_error_curves(record).reshape(len(sets), n, -1), axis=1)
+    return {
+        "cells": cells,
+        "windows": dict(zip(ROWS, parts.mean(axis=1))),
+        "t": record.t,
+        "curves": curves,
+    }
+
+
+def _error_curves(record) -> np.ndarray:
+    """``|x - target|`` of every run on the record's time grid (NaN after a stop)."""
+    target = np.broadcast_to(record.target, (record.num_runs,))[:, None]
+    return np.abs(record.state[:, :, 0] - target)
+
+
+def _criteria(traj) -> dict[str, float]:
+    metrics = episode_metrics(traj)
+    return {m: metrics[m] for m in CRITERIA}
+
+
+def _late_share(windows: dict[str, np.ndarray], row: str) -> float | None:
+    """The share of ``row``'s cut in the position MAE (against NSSTC's) that lies after
+    :data:`LATE`; ``None`` unless ``row`` cuts it in every window (a share of a net cut
+    with gains and losses in different windows says little)."""
+    cut = windows["NSSTC"] - windows[row]
+    if np.any(cut < 0) or cut.sum() <= 0:
+        return None
+    return float(cut[np.asarray(WINDOWS[:-1]) >= LATE].sum() / cut.sum())
+
+
+def _result_lines(results: dict, p: dict) -> list[str]:
+    lines = []
+    for sc, result in results.items():
+        for row, cells in result["cells"].items():
+            text = [sc, row]
+            for m in CRITERIA:
+                text += [percent_text(cells[m]["relative"]), f"{p[row][sc][m]:.2g}"]
+            text.append("yes" if _meets(cells, p[row][sc]) else "no")
+            lines.append("| " + " | ".join(text) + " |")
+    return lines
+
+
+def _window_lines(results: dict) -> list[str]:
+    spans = [f"{a:g}-{b:g} s" for a, b in pairwise(WINDOWS)]
+    lines = [
+        "| scenario | schedule | position MAE | " + " | ".join(spans) + " |",
+        "|---|---|---|" + "---|" * len(spans),
+    ]
+    for sc, result in results.items():
+        for row, parts in result["windows"].items():
+            cells = " | ".join(f"{v:.4f}" for v in parts)
+            lines.append(f"| {sc} | {row} | {parts.sum():.4f} | {cells} |")
+    return lines
+
+
+def _late_text(results: dict) -> str:
+    def share(windows, row):
+        value = _late_share(windows, row)
+        return "not a cut in every window" if value is None else f"{value:.0%}"
+
+    return "; ".join(
+        f"{sc}: the prior's {share(r['windows'], ROWS[1])}, this page's schedule's "
+        f"{share(r['windows'], ROWS[2])}"
+        for sc, r in results.items()
+    )
+
+
+def _schedule_lines(found: dict) -> list[str]:
+    """One row per gain and knot, one column per scenario."""
+    names = [f"{g} at {k:g} s" for g in GAINS for k in GAIN_KNOTS]
+    names += [f"surface_blend at {k:g} s" for k in KNOTS]
+    columns = [
+        [f"{v:.3g}" for v in gains.ravel()] + [f"{v:.2f}" for v in knots]
+        for gains, knots in found.values()
+    ]
+    lines = ["| tunable | " + " | ".join(found) + " |", "|---|" + "---|" * len(found)]
+    for i, name in enumerate(names):
+        lines.append(f"| {name} | " + " | ".join(col[i] for col in columns) + " |")
+    return lines
+
+
+def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
+    p = _adjusted({row: {sc: results[sc]["cells"][row] for sc in results} for row in ROWS[1:]})
+    tests = sum(len(cells) for row in p.values() for cells in row.values())
+    lines = [
+        "# How far the gain-schedule channel moves the position error",
+        "",
+        f"Generated by `{COMMAND}` in {seconds:.0f} s; do not edit by hand.",
+        "",
+        "The gain-schedule agent's target asks, on each scenario below, for a position MAE "
+        f"at least {LEVER_POSITION_GAIN:.0%} below NSSTC's at a payload MAE significantly "
+        "lower and a peak force not significantly larger. Its prior "
+        "([LEVER_PRIOR.md](LEVER_PRIOR.md)) is one open-loop schedule for all three "
+        "scenarios, with constant gains; [LEVER_FRONTIER.md](LEVER_FRONTIER.md) searches "
+        "such schedules per scenario. This page widens the family and searches each "
+        "scenario on its own: each of the six gains piecewise linear through "
+        f"{', '.join(f'{k:g}' for k in GAIN_KNOTS)} s (inside the agent's ranges), "
+        "`surface_blend` through the frontier's knots, and NSSTC alone over the first "
+        f"{CONTROL_PERIOD * 1000:.0f} ms agent step, so the initial force kick is NSSTC's. "
+        f"The cross-entropy search ({c.iterations} rounds of {c.population} candidates, "
+        f"{c.elites} elites) starts from the prior and scores the position change alone, "
+        f"with penalties ({c.penalty:g} per unit share) for a payload MAE above "
+        f"{1 - PAYLOAD_MARGIN:.0%} of NSSTC's or any peak above NSSTC's, on search seeds "
+        f"from {TUNE_SEED_START} ({c.search_seeds} per candidate on the paper cases, "
+        f"{c.mismatch_search_seeds} on mismatch). The positioning cost against the best "
+        "fixed gains, the target's fourth criterion, is not scored: the question is how "
+        "far the position error can go under the other three. What the search finds is what "
+        "this family reaches as far as the search goes, not a bound: the family is narrower "
+        "in time than a policy that picks its gains every step, and wider in amplitude than "
+        "the shipped agent, whose residual moves each tunable by an eighth of its range "
+        "around the prior.",
+        "",
+        f"NSSTC, the prior and each scenario's schedule then run on {c.eval_seeds} "
+        f"validation seeds per scenario from {VALIDATION_SEED_START}. Each change is the "
+        "paired mean difference over NSSTC's mean, with its seeded bootstrap 95% "
+        "interval; p: two-sided Wilcoxon signed-rank test, Holm-corrected over the "
+        f"{tests} tests of this page (the prior's rows rerun LEVER_PRIOR.md's validation "
+        "episodes, Holm-corrected there over another family). The last column applies the "
+        "target's first three criteria against NSSTC:",
+        "",
+        "| scenario | schedule | position MAE | p | payload MAE | p | peak force | p "
+        "| meets the three |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *_result_lines(results, p),
+        "",
+        "## Where the position error lies",
+        "",
+        "The position MAE [m] split over time windows: each part sums the error's samples "
+        "in its window over all of the episode's samples, so the parts sum to the MAE "
+        "(means over the same validation seeds). The share of each cut against NSSTC that "
+        f"lies after {LATE:g} s: {_late_text(results)}.",
+        "",
+        *_window_lines(results),
+        "",
+        f"![mean position error](figures/{FIGURE.name})",
+        "",
+        "## The schedules found",
+        "",
+        *_schedule_lines(found),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def plot(results: dict, figure: Path = FIGURE) -> None:
+    fig, axes = figure_row(len(results))
+    for ax, (sc, result) in zip(axes, results.items()):
+        for row, curve in zip(ROWS, result["curves"]):
+            ax.plot(result["t"], curve, label=row)
+        ax.set_title(sc)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("mean |x - x_d| [m]")
+    save_figure(fig, axes, figure)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
+    p.add_argument("--iterations", type=int, default=Ceiling.iterations)
+    p.add_argument("--eval-seeds", type=int, default=Ceiling.eval_seeds)
+    p.add_argument("--scenarios", nargs="+", default=list(LEVER_SCENARIOS))
+    p.add_argument("--doc", type=Path, default=DOC)
+    args = p.parse_args(argv)
+    c = Ceiling(iterations=args.iterations, eval_seeds=args.eval_seeds)
+    start = time.perf_counter()
+    found, results = {}, {}
+    for sc in args.scenarios:
+        found[sc] = search(sc, c)
+        results[sc] = evaluate(sc, found[sc], c)
+        cells = results[sc]["cells"][ROWS[2]]
+        changes = ", ".join(f"{m} {cells[m]['relative'].mean:+.2%}" for m in CRITERIA)
+        print(f"{sc}: {changes} ({time.perf_counter() - start:.0f} s)", flush=True)
+    plot(results, args.doc.parent / "figures" / FIGURE.name)
+    args.doc.write_text(page(results, found, c, time.perf_counter() - start))
+    print(f"wrote {args.doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
