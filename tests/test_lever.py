@@ -221,6 +221,47 @@ def test_a_reward_callable_gets_the_steps_substep_signals():
     assert seen[0] == ((1, 10, 6), True, 0.001) and len(seen) == 20
 
 
+def test_a_reward_mapping_is_its_preset_with_the_weights_changed():
+    """The YAML form ``{"preset": ..., "weights": ...}`` earns what the replaced
+    CostPreset earns, step by step, in the scalar and the vector env."""
+    weights = {"mae_position": 2.0, "mae_payload": 0.0}
+    spec = {"preset": "positioning", "weights": weights}
+    preset = costs.POSITIONING.replace(weights=weights)
+    kwargs = {"baseline_subtracted": True, "scenario": "paper-nonzero"}
+    mine = gym.make("DPCraneGainSchedule-v0", reward=spec, **kwargs)
+    theirs = gym.make("DPCraneGainSchedule-v0", reward=preset, **kwargs)
+    plain = gym.make("DPCraneGainSchedule-v0", reward="positioning", **kwargs)
+    vec = _vector("DPCraneGainSchedule-v0", 2, reward=spec, **kwargs)
+    for env in (mine, theirs, plain):
+        env.reset(seed=4)
+    vec.reset(seed=[4, 4])
+    mine_total = plain_total = 0.0
+    for k in range(6):
+        a = _excess_case_actions(k)
+        r = mine.step(a)[1]
+        assert r == theirs.step(a)[1]
+        assert vec.step(np.stack([a, a]))[1] == pytest.approx([r, r], rel=1e-10, abs=1e-12)
+        mine_total += r
+        plain_total += plain.step(a)[1]
+    assert abs(mine_total - plain_total) > 1e-6  # the weights took effect
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ({"preset": "bogus"}, "reward mapping takes"),
+        ({"preset": "tracking"}, "reward mapping takes"),
+        ({"preset": "paper", "scale": 2}, "reward mapping takes"),
+        ({"preset": "paper", "weights": 1.0}, "must be a mapping"),
+        ({"preset": "paper", "weights": {"mae_sway": 1.0}}, "no term"),
+        ({"preset": "paper", "weights": {"mae_xi": -1.0}}, "finite and >= 0"),
+    ],
+)
+def test_bad_reward_mappings_are_refused(spec, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("DPCraneTuning-v0", reward=spec)
+
+
 def test_bad_rewards_are_refused_with_clear_errors():
     with pytest.raises(ValueError, match="reward must be one of"):
         gym.make("DPCraneResidual-v0", reward="bogus")

@@ -800,6 +800,9 @@ per second of simulated time, so returns compare across control periods:
   the excess terms ``mae_payload_excess`` and ``peak_force_excess``, ``terminated``,
   ``unfinished``), the same way; e.g.
   ``PAPER.replace(weights={"mae_xi": 0.0})``.
+* a mapping ``{"preset": name, "weights": {...}}``: that preset with those weights
+  changed, the form a YAML file can carry (``{"preset": "positioning", "weights":
+  {"mae_position": 1.0}}``).
 * a callable ``reward(signals) -> float`` (``(N,)`` in the vector env), called once
   per step with the step's :class:`~crane_gym.envs.step_signals.StepSignals`: the
   substep times, true states, applied forces, ``xi`` and ``v``, which samples are

@@ -17,6 +17,10 @@
   substep (:data:`ACCRUED_TERMS`), e.g. ``PAPER.replace(weights={"mae_xi": 0.0})``
   for a controller without a sliding variable, or :data:`crane_gym.costs.TRACKING`
   (its MSE terms at 1 kHz, with its stop penalty);
+* a mapping ``{"preset": name, "weights": {term: weight, ...}}``: the named preset
+  with those weights changed (:meth:`crane_gym.costs.CostPreset.replace`), the form a
+  YAML file or ``--env-kwargs`` can carry, e.g. ``{"preset": "positioning",
+  "weights": {"mae_position": 1.0}}``;
 * a callable ``reward(signals: StepSignals) -> (N,)`` (a float for the scalar env's
   ``N = 1``), called once per env step with that step's substep signals.
 
@@ -40,7 +44,7 @@ charges add up to the episode's excess.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -331,6 +335,26 @@ def _force_variation(s: StepSignals) -> np.ndarray:
     return within + np.where(joined, first, 0.0)
 
 
+def _reweighted_preset(spec: Mapping) -> costs.CostPreset:
+    """The preset ``spec["preset"]`` with ``spec["weights"]`` changed."""
+    unknown = sorted(set(spec) - {"preset", "weights"})
+    name = spec.get("preset")
+    if unknown or name not in costs.PRESETS or name == "tracking":
+        raise ValueError(
+            "a reward mapping takes 'preset' (one of "
+            f"{[n for n in REWARD_NAMES if n != 'tracking']}) and 'weights', got {dict(spec)!r}"
+        )
+    weights = spec.get("weights", {})
+    if not isinstance(weights, Mapping):
+        raise ValueError(f"reward weights must be a mapping of term to weight, got {weights!r}")
+    base = costs.PRESETS[name]
+    unknown_terms = sorted(set(weights) - set(base.weights) - set(base.scales))
+    if unknown_terms:
+        raise ValueError(f"reward {name!r} has no term(s) {unknown_terms}")
+    changed = ", ".join(f"{k}={v}" for k, v in weights.items())
+    return base.replace(name=f"{name}({changed})", weights=dict(weights))
+
+
 def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
     """The step-signals reward for ``reward``, or ``None`` for ``"tracking"`` (the
     crane's own reward times the control period); ``ValueError`` otherwise."""
@@ -345,6 +369,8 @@ def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
         )
     if isinstance(reward, costs.CostPreset):
         return PresetReward(reward)
+    if isinstance(reward, Mapping):
+        return PresetReward(_reweighted_preset(reward))
     if callable(reward):
         return reward
     raise ValueError(
