@@ -13,6 +13,8 @@ from .scenarios import get_scenario, start_only
 
 __all__ = [
     "VECTOR_WRAPPERS",
+    "ActionPenalty",
+    "ActionPenaltyVector",
     "ForceBudget",
     "ForceBudgetVector",
     "RandomizedStart",
@@ -143,7 +145,6 @@ class RandomizedStartVector(gym.vector.VectorWrapper):
                 states[i], targets[i] = drawn["initial_state"], drawn["target"]
             options.update(initial_state=states, target=targets)
         return self.env.reset(seed=seed, options=options)
-
 
 
 def _budget_penalty(force, budget: float, weight: float, scale: float):
@@ -282,5 +283,59 @@ class ForceBudgetVector(gym.vector.VectorWrapper):
         return obs, np.asarray(rewards, dtype=np.float64) - penalty, terminated, truncated, infos
 
 
+def _check_weight(owner: str, weight) -> float:
+    try:
+        value = float(weight)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (np.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{owner}.weight must be finite and >= 0, got {weight!r}")
+    return value
+
+
+def _action_penalty(actions, weight: float) -> np.ndarray:
+    """``weight`` times the mean square of each row of the (clipped) actions."""
+    a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+    return weight * np.mean(np.atleast_2d(a) ** 2, axis=-1)
+
+
+class ActionPenalty(gym.Wrapper):
+    """Reward shaping toward the zero action: subtract ``weight * mean(a^2)`` per step,
+    ``a`` the normalised action (clipped to [-1, 1], as the env applies it).
+
+    Around an open-loop schedule (``prior=`` of the tuning envs) the zero action plays
+    the schedule, so a residual then costs in proportion to its square and the agent
+    leaves the schedule only where the reward pays for it. ``info["action_penalty"]``
+    has the term.
+    """
+
+    def __init__(self, env: gym.Env, weight: float = 0.01):
+        super().__init__(env)
+        self.weight = _check_weight("ActionPenalty", weight)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        penalty = float(_action_penalty(action, self.weight)[0])
+        info["action_penalty"] = penalty
+        return obs, reward - penalty, terminated, truncated, info
+
+
+class ActionPenaltyVector(gym.vector.VectorWrapper):
+    """:class:`ActionPenalty` for a native crane vector env (same penalty, row by row)."""
+
+    def __init__(self, env, weight: float = 0.01):
+        super().__init__(env)
+        self.weight = _check_weight("ActionPenaltyVector", weight)
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, infos = self.env.step(actions)
+        penalty = _action_penalty(actions, self.weight)
+        return obs, np.asarray(rewards, dtype=np.float64) - penalty, terminated, truncated, infos
+
+
 #: Scalar wrapper -> its native vector counterpart (used by ``agents.envs.make_vec_env``).
-VECTOR_WRAPPERS = {RandomizedStart: RandomizedStartVector, ForceBudget: ForceBudgetVector}
+VECTOR_WRAPPERS = {
+    RandomizedStart: RandomizedStartVector,
+    ForceBudget: ForceBudgetVector,
+    ActionPenalty: ActionPenaltyVector,
+}

@@ -430,6 +430,42 @@ def test_relative_force_budget_follows_the_controllers_starting_force():
         ForceBudget(gym.make("DPCrane-v0"), relative=-1.0)
 
 
+def test_action_penalty_charges_the_mean_square_of_the_clipped_action():
+    from agents.wrappers import ActionPenalty, ActionPenaltyVector
+
+    def vector():
+        return gym.make_vec(
+            "DPCraneTuning-v0", num_envs=2, vectorization_mode="vector_entry_point",
+            scenario="paper-zero",
+        )  # fmt: skip
+
+    env = ActionPenalty(gym.make("DPCraneTuning-v0", scenario="paper-zero"), weight=0.5)
+    plain = gym.make("DPCraneTuning-v0", scenario="paper-zero")
+    venv, raw = ActionPenaltyVector(vector(), weight=0.5), vector()
+    for e in (env, plain):
+        e.reset(seed=3)
+    for e in (venv, raw):
+        e.reset(seed=[3, 4])
+    for a in ([0.0, 0.0], [0.6, -0.2], [2.0, 1.0]):  # the last clipped to [1, 1]
+        action = np.array(a, dtype=np.float32)
+        _, r_wrapped, *_, info = env.step(action)
+        r_plain = plain.step(action)[1]
+        expected = 0.5 * np.mean(np.clip(action, -1, 1).astype(np.float64) ** 2)
+        assert r_plain - r_wrapped == pytest.approx(expected, abs=1e-15)
+        assert info["action_penalty"] == pytest.approx(expected, abs=1e-15)
+        rows = np.stack([action, -0.5 * action])
+        r_vec, r_raw = venv.step(rows)[1], raw.step(rows)[1]
+        np.testing.assert_allclose(
+            r_raw - r_vec, [expected, 0.5 * np.mean(np.clip(-0.5 * action, -1, 1) ** 2)]
+        )
+        assert r_vec[0] == pytest.approx(r_wrapped, rel=1e-10, abs=1e-12)
+    assert expected == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="weight"):
+        ActionPenalty(gym.make("DPCraneTuning-v0"), weight=float("nan"))
+    with pytest.raises(ValueError, match="weight"):
+        ActionPenaltyVector(raw, weight=-1.0)
+
+
 # Validation on fresh episodes (agents.validate) ---------------------------------------
 def test_validation_on_the_training_eval_seeds_reproduces_the_runs_own_evaluation(tmp_path):
     """``agents.validate`` builds the training-time evaluation from the model's own
