@@ -293,10 +293,11 @@ def _check_weight(owner: str, weight) -> float:
     return value
 
 
-def _action_penalty(actions, weight: float) -> np.ndarray:
-    """``weight`` times the mean square of each row of the (clipped) actions."""
-    a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
-    return weight * np.mean(np.atleast_2d(a) ** 2, axis=-1)
+def _action_penalty(actions, weight: float, rows: int) -> np.ndarray:
+    """``(rows,)``: ``weight`` times the mean square of each row of the (clipped)
+    actions (a vector env of size-1 actions may take them as ``(rows,)``)."""
+    a = np.clip(np.asarray(actions, dtype=np.float64).reshape(rows, -1), -1.0, 1.0)
+    return weight * np.mean(a**2, axis=1)
 
 
 class ActionPenalty(gym.Wrapper):
@@ -304,9 +305,9 @@ class ActionPenalty(gym.Wrapper):
     ``a`` the normalised action (clipped to [-1, 1], as the env applies it).
 
     Around an open-loop schedule (``prior=`` of the tuning envs) the zero action plays
-    the schedule, so a residual then costs in proportion to its square and the agent
-    leaves the schedule only where the reward pays for it. ``info["action_penalty"]``
-    has the term.
+    the schedule, so a residual then costs in proportion to its square: it pulls the
+    agent toward the schedule where the reward pays little for leaving it.
+    ``info["action_penalty"]`` has the term.
     """
 
     def __init__(self, env: gym.Env, weight: float = 0.01):
@@ -315,13 +316,14 @@ class ActionPenalty(gym.Wrapper):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        penalty = float(_action_penalty(action, self.weight)[0])
+        penalty = float(_action_penalty(action, self.weight, 1)[0])
         info["action_penalty"] = penalty
         return obs, reward - penalty, terminated, truncated, info
 
 
 class ActionPenaltyVector(gym.vector.VectorWrapper):
-    """:class:`ActionPenalty` for a native crane vector env (same penalty, row by row)."""
+    """:class:`ActionPenalty` for a native crane vector env (same penalty, row by row;
+    like :class:`ForceBudgetVector` it adds no info entry)."""
 
     def __init__(self, env, weight: float = 0.01):
         super().__init__(env)
@@ -329,7 +331,7 @@ class ActionPenaltyVector(gym.vector.VectorWrapper):
 
     def step(self, actions):
         obs, rewards, terminated, truncated, infos = self.env.step(actions)
-        penalty = _action_penalty(actions, self.weight)
+        penalty = _action_penalty(actions, self.weight, self.num_envs)
         return obs, np.asarray(rewards, dtype=np.float64) - penalty, terminated, truncated, infos
 
 

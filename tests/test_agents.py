@@ -464,6 +464,18 @@ def test_action_penalty_charges_the_mean_square_of_the_clipped_action():
         ActionPenalty(gym.make("DPCraneTuning-v0"), weight=float("nan"))
     with pytest.raises(ValueError, match="weight"):
         ActionPenaltyVector(raw, weight=-1.0)
+    flat = ActionPenaltyVector(  # size-1 actions given as (N,): charged row by row
+        gym.make_vec("DPCraneResidual-v0", num_envs=3, vectorization_mode="vector_entry_point"),
+        weight=1.0,
+    )
+    flat_raw = gym.make_vec(
+        "DPCraneResidual-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
+    for e in (flat, flat_raw):
+        e.reset(seed=0)
+    actions = np.array([0.0, 1.0, 0.5], dtype=np.float32)
+    charged = flat_raw.step(actions)[1] - flat.step(actions)[1]
+    np.testing.assert_allclose(charged, [0.0, 1.0, 0.25])
 
 
 # Validation on fresh episodes (agents.validate) ---------------------------------------

@@ -246,6 +246,20 @@ def test_a_reward_mapping_is_its_preset_with_the_weights_changed():
     assert abs(mine_total - plain_total) > 1e-6  # the weights took effect
 
 
+def test_a_reward_mapping_without_excess_terms_needs_no_twin():
+    """Excess weights at 0 price nothing over the twin; no weights keeps the preset."""
+    spec = {"preset": "positioning", "weights": {"mae_payload_excess": 0, "peak_force_excess": 0}}
+    env = gym.make("DPCraneGainSchedule-v0", reward=spec)  # no baseline_subtracted
+    linear = costs.POSITIONING.replace(weights=spec["weights"])
+    twin = gym.make("DPCraneGainSchedule-v0", reward=linear)
+    env.reset(seed=2)
+    twin.reset(seed=2)
+    a = np.full(7, 0.5, dtype=np.float32)
+    assert env.step(a)[1] == twin.step(a)[1] < 0.0
+    plain = gym.make("DPCraneTuning-v0", reward={"preset": "paper", "weights": None})
+    assert plain.unwrapped._reward_fn.name == "paper"
+
+
 @pytest.mark.parametrize(
     "spec, match",
     [
@@ -254,7 +268,8 @@ def test_a_reward_mapping_is_its_preset_with_the_weights_changed():
         ({"preset": "paper", "scale": 2}, "reward mapping takes"),
         ({"preset": "paper", "weights": 1.0}, "must be a mapping"),
         ({"preset": "paper", "weights": {"mae_sway": 1.0}}, "no term"),
-        ({"preset": "paper", "weights": {"mae_xi": -1.0}}, "finite and >= 0"),
+        ({"preset": "paper", "weights": {"mae_xi": -1.0}}, "weights of 'paper'.*finite and >= 0"),
+        ({"preset": ["paper"]}, "reward mapping takes"),
     ],
 )
 def test_bad_reward_mappings_are_refused(spec, match):

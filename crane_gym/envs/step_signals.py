@@ -53,6 +53,7 @@ from .. import costs
 
 __all__ = [
     "ACCRUED_TERMS",
+    "MAPPING_PRESETS",
     "REWARD_NAMES",
     "PresetReward",
     "StepSignals",
@@ -335,24 +336,34 @@ def _force_variation(s: StepSignals) -> np.ndarray:
     return within + np.where(joined, first, 0.0)
 
 
+#: The presets a reward mapping may name ("tracking" is the crane's own reward, not a
+#: preset of accrued terms).
+MAPPING_PRESETS = tuple(n for n in REWARD_NAMES if n != "tracking")
+
+
 def _reweighted_preset(spec: Mapping) -> costs.CostPreset:
     """The preset ``spec["preset"]`` with ``spec["weights"]`` changed."""
-    unknown = sorted(set(spec) - {"preset", "weights"})
+    unknown = sorted(map(str, set(spec) - {"preset", "weights"}))
     name = spec.get("preset")
-    if unknown or name not in costs.PRESETS or name == "tracking":
+    if unknown or not isinstance(name, str) or name not in MAPPING_PRESETS:
         raise ValueError(
-            "a reward mapping takes 'preset' (one of "
-            f"{[n for n in REWARD_NAMES if n != 'tracking']}) and 'weights', got {dict(spec)!r}"
+            f"a reward mapping takes 'preset' (one of {MAPPING_PRESETS}) and 'weights', "
+            f"got {dict(spec)!r}"
         )
-    weights = spec.get("weights", {})
+    weights = spec.get("weights") or {}
     if not isinstance(weights, Mapping):
         raise ValueError(f"reward weights must be a mapping of term to weight, got {weights!r}")
     base = costs.PRESETS[name]
-    unknown_terms = sorted(set(weights) - set(base.weights) - set(base.scales))
+    unknown_terms = sorted(map(str, set(weights) - set(base.weights) - set(base.scales)))
     if unknown_terms:
         raise ValueError(f"reward {name!r} has no term(s) {unknown_terms}")
+    if not weights:
+        return base
     changed = ", ".join(f"{k}={v}" for k, v in weights.items())
-    return base.replace(name=f"{name}({changed})", weights=dict(weights))
+    try:
+        return base.replace(name=f"{name}({changed})", weights=dict(weights))
+    except ValueError as exc:
+        raise ValueError(f"reward weights of {name!r}: {exc}") from None
 
 
 def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
@@ -364,8 +375,8 @@ def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
         if reward in REWARD_NAMES:
             return PresetReward(costs.PRESETS[reward])
         raise ValueError(
-            f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset or a "
-            f"callable of StepSignals, got {reward!r}"
+            f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset, a mapping "
+            f"{{'preset': ..., 'weights': ...}} or a callable of StepSignals, got {reward!r}"
         )
     if isinstance(reward, costs.CostPreset):
         return PresetReward(reward)
@@ -374,8 +385,8 @@ def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
     if callable(reward):
         return reward
     raise ValueError(
-        f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset or a callable "
-        f"of StepSignals, got {reward!r}"
+        f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset, a mapping "
+        f"{{'preset': ..., 'weights': ...}} or a callable of StepSignals, got {reward!r}"
     )
 
 
