@@ -366,6 +366,13 @@ def _reweighted_preset(spec: Mapping) -> costs.CostPreset:
         raise ValueError(f"reward weights of {name!r}: {exc}") from None
 
 
+def _unknown_reward(reward) -> ValueError:
+    return ValueError(
+        f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset, a mapping "
+        f"{{'preset': ..., 'weights': ...}} or a callable of StepSignals, got {reward!r}"
+    )
+
+
 def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
     """The step-signals reward for ``reward``, or ``None`` for ``"tracking"`` (the
     crane's own reward times the control period); ``ValueError`` otherwise."""
@@ -374,20 +381,14 @@ def resolve_reward(reward) -> Callable[[StepSignals], np.ndarray] | None:
             return None
         if reward in REWARD_NAMES:
             return PresetReward(costs.PRESETS[reward])
-        raise ValueError(
-            f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset, a mapping "
-            f"{{'preset': ..., 'weights': ...}} or a callable of StepSignals, got {reward!r}"
-        )
+        raise _unknown_reward(reward)
     if isinstance(reward, costs.CostPreset):
         return PresetReward(reward)
     if isinstance(reward, Mapping):
         return PresetReward(_reweighted_preset(reward))
     if callable(reward):
         return reward
-    raise ValueError(
-        f"reward must be one of {REWARD_NAMES}, a crane_gym.costs.CostPreset, a mapping "
-        f"{{'preset': ..., 'weights': ...}} or a callable of StepSignals, got {reward!r}"
-    )
+    raise _unknown_reward(reward)
 
 
 def checked_rewards(values, num_envs: int) -> np.ndarray:
