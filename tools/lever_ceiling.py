@@ -52,6 +52,7 @@ from tools.lever_frontier import (
     cross_entropy,
     figure_row,
     save_figure,
+    set_rows,
     table3_gains,
     unit_gains,
 )
@@ -120,8 +121,7 @@ def _as_varying(gains: np.ndarray) -> np.ndarray:
 def _batch(sets, n: int):
     """``(gains, knots, nsstc_start)`` of one block of ``n`` rows per ``(gains, knots)``
     set; the first set is NSSTC, the others start as NSSTC (the kick form)."""
-    gains = np.concatenate([np.repeat(g[None], n, axis=0) for g, _ in sets])
-    knots = np.concatenate([np.repeat(k[None], n, axis=0) for _, k in sets])
+    gains, knots = set_rows(sets, n)
     start = _nsstc_start("kick", n, (len(sets) - 1) * n)
     return gains, knots, start
 

@@ -269,6 +269,14 @@ class _Candidates:
         return self.low + points[:, :n] * (self.high - self.low), points[:, n:]
 
 
+def set_rows(sets, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(gains, knots)`` of a batch that runs each ``(gains, knots)`` of ``sets`` on ``n``
+    seeds: ``n`` rows per set, set after set."""
+    gains = np.concatenate([np.repeat(np.asarray(g)[None], n, axis=0) for g, _ in sets])
+    knots = np.concatenate([np.repeat(np.asarray(k)[None], n, axis=0) for _, k in sets])
+    return gains, knots
+
+
 def _nsstc_start(channel: str, n_refs: int, n_candidates: int) -> np.ndarray:
     """The rows of a batch (references first) that start as NSSTC: ``kick``'s candidates."""
     return np.repeat([False, channel == "kick"], [n_refs, n_candidates])
@@ -291,11 +299,8 @@ class _ScenarioScorer:
 
     def __call__(self, gains: np.ndarray, knots: np.ndarray) -> np.ndarray:
         n, n_refs = self.n_seeds, len(self.references)
-        all_gains = np.vstack([*(g for g, _ in self.references), gains])
-        all_knots = np.vstack([*(k for _, k in self.references), knots])
-        values = self.runner.metrics(
-            np.repeat(all_knots, n, axis=0), self.seeds, np.repeat(all_gains, n, axis=0), self.start
-        )
+        all_gains, all_knots = set_rows([*self.references, *zip(gains, knots)], n)
+        values = self.runner.metrics(all_knots, self.seeds, all_gains, self.start)
         means = {m: v.reshape(-1, n).mean(axis=1) for m, v in values.items()}
         relative = {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
         if self.channel not in GAIN_CHANNELS:
@@ -378,8 +383,7 @@ def evaluate(
     n_refs = len(sets) - 1
     runner = ScheduleRunner(scenario, len(sets) * n)
     try:
-        gains = np.vstack([np.tile(g, (n, 1)) for g, _ in sets])
-        knots = np.vstack([np.tile(k, (n, 1)) for _, k in sets])
+        gains, knots = set_rows(sets, n)
         start = _nsstc_start(channel, n_refs * n, n)
         values = runner.metrics(knots, np.tile(seeds, len(sets)), gains, start)
     finally:
