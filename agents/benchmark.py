@@ -115,11 +115,13 @@ AGENTS = [
 SCHEDULE_PRIOR = f"schedule-prior=prior@{ZOO_DIR / 'DPCraneGainSchedule-v0'}"
 #: NSSTC with the scenario's tuned theta/gamma and with all its tuned gains (both on the
 #: paper cost), and with all gains and a fixed F blend tuned on the gain-schedule
-#: agent's reward (the positioning cost).
+#: agent's reward (the positioning cost), without and with the blend force limit.
 TUNED_POLICIES = [
     f"nsstc-tuned=nsstc@{TUNED_DIR / '{scenario}' / 'theta-gamma' / 'best.yml'}",
     f"nsstc-tuned-gains=nsstc@{TUNED_DIR / '{scenario}' / 'gains' / 'best.yml'}",
     f"nsstc-tuned-schedule=nsstc@{TUNED_DIR / '{scenario}' / 'schedule' / 'best.yml'}",
+    "nsstc-tuned-schedule-limited="
+    f"nsstc@{TUNED_DIR / '{scenario}' / 'schedule-limited' / 'best.yml'}",
 ]
 #: The yardsticks and the shipped agents, in every results page.
 RESULTS_POLICIES = [
@@ -138,7 +140,12 @@ RESULTS_POLICIES = [
 ]
 #: The agents are also tested against these (where the run has them), in the same
 #: Holm family as the tests against the reference.
-DEFAULT_AGENT_REFERENCES = ("nsstc-tuned", "nsstc-tuned-gains", "nsstc-tuned-schedule")
+DEFAULT_AGENT_REFERENCES = (
+    "nsstc-tuned",
+    "nsstc-tuned-gains",
+    "nsstc-tuned-schedule",
+    "nsstc-tuned-schedule-limited",
+)
 
 # ``results``: the training distribution's cases (paper starts, the mismatch plants) and
 # the noisy sensors; ``scenarios``: the other named scenarios, random-ic among them (the

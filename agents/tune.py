@@ -8,6 +8,7 @@ Examples::
     python -m agents.tune rl --algo sac --env DPCraneResidual-v0 --n-trials 20
     python -m agents.tune report --preset docs                          # docs/TUNING.md
     python -m agents.tune report --preset lever                         # docs/TUNING_LEVER.md
+    python -m agents.tune report --preset lever-limited         # docs/TUNING_LEVER_LIMITED.md
 
 A study lives in ``--out/<study-name>/`` (default ``runs/tune/<study-name>/``): its
 SQLite storage ``study.db`` (unless ``--storage`` names another), ``trials.json``,

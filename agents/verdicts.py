@@ -8,8 +8,9 @@
   position MAE at least :data:`LEVER_POSITION_GAIN` below nsstc's (the paired mean
   difference over nsstc's mean), a significantly lower payload MAE, a peak force not
   significantly larger, and a cost on its own reward (:data:`LEVER_REWARD`) significantly
-  below ``nsstc-tuned-schedule``'s (the scenario's best fixed gains and F blend on that
-  cost).
+  below those of ``nsstc-tuned-schedule`` and ``nsstc-tuned-schedule-limited`` (the
+  scenario's best fixed gains and F blend on that cost, without and with NSSTC's blend
+  force limit, which the agent's controller has).
 * Off the training distribution (:func:`off_distribution_fails`): an agent fails a
   condition where it is significantly worse than nsstc on position or payload MAE by
   more than :data:`OFF_DISTRIBUTION_TOLERANCE` (the paired mean difference over
@@ -41,6 +42,10 @@ __all__ = [
 #: The scenario's best fixed theta/gamma and best fixed gains (per-scenario policies).
 TUNED_REFERENCE = "nsstc-tuned"
 TUNED_SCHEDULE_REFERENCE = "nsstc-tuned-schedule"
+#: The same, tuned with NSSTC's blend force limit on (the agent's controller has it).
+TUNED_LIMITED_REFERENCE = "nsstc-tuned-schedule-limited"
+#: The best fixed gains the lever agent must beat, each on its own reward.
+TUNED_SCHEDULE_REFERENCES = (TUNED_SCHEDULE_REFERENCE, TUNED_LIMITED_REFERENCE)
 LEVER_SCENARIOS = ("paper-zero", "paper-nonzero", "mismatch")
 #: The lever agent's reward (its entry in agents/hyperparams/sac.yml; a test pins it),
 #: on which it must beat the best fixed gains, and that cost's benchmark column.
@@ -159,11 +164,12 @@ def _lever_checks(result, analysis, agent: str, scenario: str) -> list[tuple[boo
         (ref.verdict("mae_payload") == BETTER, ref.text("mae_payload")),
         (ref.verdict("peak_force") != WORSE, ref.text("peak_force")),
     ]
-    gains = _Cell(result, analysis, agent, scenario, TUNED_SCHEDULE_REFERENCE)
-    if gains.present:
-        checks.append((gains.verdict(LEVER_COST) == BETTER, gains.text(LEVER_COST)))
-    else:
-        checks.append((False, _missing(result, TUNED_SCHEDULE_REFERENCE, scenario)))
+    for reference in TUNED_SCHEDULE_REFERENCES:
+        gains = _Cell(result, analysis, agent, scenario, reference)
+        if gains.present:
+            checks.append((gains.verdict(LEVER_COST) == BETTER, gains.text(LEVER_COST)))
+        else:
+            checks.append((False, _missing(result, reference, scenario)))
     return checks
 
 
@@ -175,7 +181,9 @@ def lever_verdict(result: BenchmarkResult, analysis: Analysis, agent: str, scena
         f"- **{agent}** on **{scenario}**{scope}: {_meets(ok)} its target (position MAE at least "
         f"{LEVER_POSITION_GAIN:.0%} below {result.reference}'s, payload MAE significantly "
         f"lower, peak force not significantly larger, {_WORDS[LEVER_COST]} significantly below "
-        f"{TUNED_SCHEDULE_REFERENCE}'s): " + "; ".join(text for _, text in checks) + "."
+        f"{' and '.join(TUNED_SCHEDULE_REFERENCES)}'s): "
+        + "; ".join(text for _, text in checks)
+        + "."
     )
 
 

@@ -80,12 +80,21 @@ class SurfaceParams:
     is below it is rejected with ``ValueError``; at run time ``|Gamma B(X)|`` is
     floored at it, keeping the sign, and the instance is flagged in
     ``controller.singular`` (documented fallback, never met on the paper's cases).
+
+    ``blend_force_limit`` (default off) holds the ``surface_blend`` back wherever it
+    would raise the commanded force above the larger of the episode's peak so far and
+    the force without any blend: the blend applied is the largest value in
+    ``[0, surface_blend]`` that keeps ``|u|`` there (``u`` is linear in the blend). The
+    blend then never takes the force past that bound, whatever the start (the force
+    without the blend may still pass the peak, as under NSSTC alone); off, the blend is
+    applied as set.
     """
 
     Gamma: tuple[float, ...] = TABLE3_GAMMA
     F: tuple[float, ...] = TABLE3_STATE_FEEDBACK
     formulation: str = "linearized"
     min_gamma_b: float = 0.05
+    blend_force_limit: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "Gamma", vector6("SurfaceParams", "Gamma", self.Gamma))
@@ -95,6 +104,11 @@ class SurfaceParams:
                 f"SurfaceParams.formulation must be one of {FORMULATIONS}, got {self.formulation!r}"
             )
         validate_positive("SurfaceParams", "min_gamma_b", self.min_gamma_b)
+        if not isinstance(self.blend_force_limit, bool):
+            raise ValueError(
+                f"SurfaceParams.blend_force_limit must be True or False, "
+                f"got {self.blend_force_limit!r}"
+            )
 
 
 #: Table 3's surface (shared by MSTC-ISM and NSSTC-ISM, and used for ISMC too).

@@ -20,7 +20,10 @@ the lambdas how hard. Table 3's ``F`` leaves slow, lightly damped poles;
 LQR gain on ``(A_lin, B0)``, and the tunable ``surface_blend`` sigma in ``[0, 1]``
 schedules between the two per instance: ``F(sigma) = (1 - sigma) F + sigma F_designed``
 (``A_lin - B0 F(sigma)`` is Hurwitz over the whole range on Table 2,
-``tests/test_lever.py``).
+``tests/test_lever.py``). With ``SurfaceParams.blend_force_limit`` the blend applied
+at a step is the largest value in ``[0, sigma]`` that keeps the force within the larger
+of the episode's peak command so far (``peak_command``) and the force at ``sigma = 0``;
+the force is linear in sigma, so the value is in closed form.
 
 What the controller-loop envs read or set besides the protocol:
 
@@ -108,6 +111,7 @@ class SlidingModeController(BatchedController):
         self.reaching_offset = np.zeros(n)
         self._offset_active = False
         self._F_designed = None  # designed on first use of surface_blend
+        self.peak_command = np.zeros(n)  # the episode's largest |force|, for the blend limit
 
     @property
     def model(self) -> straight_line.BatchedFunction:
@@ -119,7 +123,7 @@ class SlidingModeController(BatchedController):
     def _reset_state(self, state, reference, sel) -> None:
         """``e(0) = state - reference``; zero the surface integral, ``w`` and the clock."""
         self.e0[sel] = (state - reference)[sel]
-        for arr in (self.integral, self.w_state, self.clock):
+        for arr in (self.integral, self.w_state, self.clock, self.peak_command):
             arr[sel] = 0.0
         self.singular[sel] = False
         self.reaching = self.reaching.copy()  # fresh: callers may still hold the last one
@@ -192,16 +196,19 @@ class SlidingModeController(BatchedController):
         gamma_g = gamma_f - gamma_ae
         if reference_rate is not None:
             gamma_g = gamma_g - rows_dot(np.asarray(reference_rate, dtype=np.float64), Gm)
-        fe = rows_dot(e, self.F)
-        if self._blended:  # F(sigma) e, exactly F e where sigma = 0
-            sigma = self.surface_blend
-            fe = (1.0 - sigma) * fe + sigma * rows_dot(e, self._F_designed)
-        u_eq = -gamma_g / gamma_b - fe
         xi = rows_dot(e - self.e0, Gm) - self.integral
         v_sw, w_rate = self._switching(xi, self.w_state, self.clock)
         if self._offset_active:
             v_sw = v_sw + self.reaching_offset
         u_sw = v_sw / gamma_b
+        fe = rows_dot(e, self.F)
+        if self._blended:  # F(sigma) e, exactly F e where sigma = 0
+            designed = rows_dot(e, self._F_designed)
+            sigma = self.surface_blend
+            if self.surface.blend_force_limit:
+                sigma = self._limited_blend(sigma, u_sw - gamma_g / gamma_b - fe, designed - fe)
+            fe = (1.0 - sigma) * fe + sigma * designed
+        u_eq = -gamma_g / gamma_b - fe
         return Evaluation(
             xi,
             self.w_state.copy(),
@@ -216,7 +223,20 @@ class SlidingModeController(BatchedController):
             reaching=v_sw,
         )
 
+    def _limited_blend(self, sigma, unblended, slope) -> np.ndarray:
+        """The largest blend in ``[0, sigma]`` at which the force ``unblended - blend *
+        slope`` stays within the larger of the episode's peak command and
+        ``|unblended|`` (``SurfaceParams.blend_force_limit``)."""
+        bound = np.maximum(self.peak_command, np.abs(unblended))
+        size = np.abs(slope)
+        room = bound + np.sign(slope) * unblended  # >= 0: the zero blend keeps the bound
+        with np.errstate(divide="ignore", invalid="ignore"):
+            reach = np.where(size > 0.0, room / size, np.inf)
+        return np.minimum(sigma, reach)
+
     def _advance(self, evaluation: Evaluation, reference, reference_rate) -> None:
+        if self.surface.blend_force_limit:
+            self.peak_command = np.maximum(self.peak_command, np.abs(evaluation.force))
         self.singular |= evaluation.singular
         self.integral = self.integral + self.dt * evaluation.surface_rate
         self.w_state = self.w_state + self.dt * evaluation.w_rate

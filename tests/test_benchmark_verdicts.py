@@ -152,11 +152,12 @@ AGENT = "agent"
 def _synthetic(
     scenario="paper-zero", factors=None, episodes=12, agent_references=(), tuned="nsstc-tuned"
 ):
-    """nsstc, ``tuned`` and the model ``agent``: each metric of a policy is nsstc's
-    times ``factors[policy][metric]`` (default 1), with a small per-seed jitter."""
+    """nsstc, ``tuned`` (a label or a tuple of them) and the model ``agent``: each metric
+    of a policy is nsstc's times ``factors[policy][metric]`` (default 1), with a small
+    per-seed jitter."""
     factors = factors or {}
-    labels = ["nsstc", tuned, AGENT]
-    specs = [PolicySpec(label, "baseline", "DPCraneResidual-v0") for label in labels[:2]]
+    labels = ["nsstc", *((tuned,) if isinstance(tuned, str) else tuned), AGENT]
+    specs = [PolicySpec(label, "baseline", "DPCraneResidual-v0") for label in labels[:-1]]
     specs.append(PolicySpec(AGENT, "model", "DPCraneResidual-v0"))
     seeds = list(range(episodes))
     result = BenchmarkResult(specs, [get_scenario(scenario)], seeds, reference="nsstc")
@@ -211,7 +212,7 @@ def test_off_distribution_verdicts_fail_and_pass():
 
 
 def _as(result: BenchmarkResult, label: str) -> BenchmarkResult:
-    result.specs[2].label = label
+    result.specs[-1].label = label
     for row in result.rows:
         if row["policy"] == AGENT:
             row["policy"] = label
@@ -233,11 +234,17 @@ def test_lever_verdict_needs_every_criterion():
     result = _as(_synthetic(factors=factors), "schedule")
     lines = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "does not meet" in lines[0] and "no nsstc-tuned-schedule on paper-zero" in lines[0]
-    gains = {"tuned": "nsstc-tuned-schedule", "agent_references": ("nsstc-tuned-schedule",)}
+    one = ("nsstc-tuned-schedule",)
+    result = _as(_synthetic(factors=factors, tuned=one, agent_references=one), "schedule")
+    line = named_agent_verdicts(result, result.analyse(), "schedule")[0]
+    assert "does not meet" in line and "no nsstc-tuned-schedule-limited on paper-zero" in line
+    both = ("nsstc-tuned-schedule", "nsstc-tuned-schedule-limited")
+    gains = {"tuned": both, "agent_references": both}
     result = _as(_synthetic(factors=factors, **gains), "schedule")
     (line, overall) = named_agent_verdicts(result, result.analyse(), "schedule")
     assert "meets its target" in line and "does not meet" not in line
     assert "position MAE -25 %" in line
+    assert line.count("positioning cost -20 %") == 2  # against each of the fixed gains
     assert "overall: does not meet" in overall and "not run on paper-nonzero, mismatch" in overall
     factors[AGENT]["mae_position"] = 0.85  # 15 % below nsstc: not enough
     result = _as(_synthetic(factors=factors, **gains), "schedule")

@@ -544,6 +544,114 @@ def test_the_surface_blend_interpolates_the_state_feedback_per_instance(name):
         TuningSpec.build(blended.TUNABLES, ("surface_blend",), {"surface_blend": (0.0, 2.0)})
 
 
+# The blend force limit ---------------------------------------------------------------
+def _limited_pair(states, ref, blend, peak):
+    """An NSSTC with ``blend_force_limit`` (its episode peak set to ``peak``), one
+    without, and one with no blend, each reset on ``states``."""
+    n = len(states)
+    pair = []
+    for kwargs, sigma in (({"blend_force_limit": True}, blend), ({}, blend), ({}, 0.0)):
+        ctrl = make_controller("nsstc", num_envs=n, **kwargs)
+        ctrl.reset(states, ref)
+        ctrl.set_tunables(surface_blend=sigma)
+        pair.append(ctrl)
+    pair[0].peak_command = np.asarray(peak, float)
+    return pair
+
+
+def test_the_blend_force_limit_keeps_the_force_within_the_peak_and_blends_as_far_as_it_may():
+    rng = np.random.default_rng(3)
+    n = 400
+    states = rng.normal(0, [0.5, 0.3, 0.1, 0.3, 0.1, 0.3], (n, 6))
+    ref = np.tile([1.0, 0, 0, 0, 0, 0], (n, 1))
+    blend = rng.uniform(0.0, 1.0, n)
+    limited, free, unblended = _limited_pair(states, ref, blend, rng.uniform(0, 60, n))
+    u = limited.evaluate(states, ref).force
+    u_free = free.evaluate(states, ref).force
+    u0 = unblended.evaluate(states, ref).force
+    bound = np.maximum(limited.peak_command, np.abs(u0))
+    assert (np.abs(u) <= bound * (1 + 1e-12)).all()
+    kept = np.abs(u_free) <= bound
+    assert 0 < kept.sum() < n  # both cases occur
+    np.testing.assert_allclose(u[kept], u_free[kept], rtol=1e-12, atol=1e-9)  # not held back
+    # Held back only as far as the bound: the force sits on it, between u0 and u_free.
+    np.testing.assert_allclose(np.abs(u[~kept]), bound[~kept], rtol=1e-9)
+    assert (np.abs(u[~kept] - u0[~kept]) <= np.abs(u_free[~kept] - u0[~kept]) + 1e-9).all()
+
+
+def test_the_blend_force_limit_tracks_the_episode_peak_and_changes_nothing_without_a_blend():
+    ref = np.tile([1.0, 0, 0, 0, 0, 0], (2, 1))
+    states = np.array([PAPER_ZERO_STATE, PAPER_NONZERO_STATE], dtype=float)
+    limited = make_controller("nsstc", num_envs=2, blend_force_limit=True)
+    plain = make_controller("nsstc", num_envs=2)
+    for ctrl in (limited, plain):
+        ctrl.reset(states, ref)
+    peak = np.zeros(2)
+    for _ in range(50):  # no blend: bit for bit NSSTC, while the peak is kept
+        u = limited.compute(states, ref)
+        assert np.array_equal(u, plain.compute(states, ref))
+        peak = np.maximum(peak, np.abs(u))
+        np.testing.assert_array_equal(limited.peak_command, peak)
+    limited.reset(states, ref, mask=np.array([True, False]))
+    assert limited.peak_command[0] == 0.0 and limited.peak_command[1] == peak[1]
+    with pytest.raises(ValueError, match="blend_force_limit"):
+        make_controller("nsstc", blend_force_limit="yes")
+
+
+def _blended_peak(blend: float, **kwargs) -> float:
+    """The force peak of paper-nonzero's seed 5 under NSSTC with ``blend`` from the
+    second 250 ms agent step on (none over the first, so the initial kick is NSSTC's)."""
+    from crane_gym.metrics import episode_metrics
+
+    env = _vector(
+        "DPCraneGainSchedule-v0", 1, scenario="paper-nonzero", control_period=0.25, **kwargs
+    )
+    gains = {k: np.full(1, float(v)) for k, v in env.default_gains.items()}
+    steps = [0]
+
+    def act(obs):
+        sigma = 0.0 if steps[0] == 0 else blend
+        steps[0] += 1
+        return env.tuning.normalized({**gains, "surface_blend": np.full(1, sigma)})
+
+    record, _ = run_batch(env, [5], act, record_internals=())
+    env.close()
+    return episode_metrics(record.trajectory(0))["peak_force"]
+
+
+def test_the_blend_force_limit_holds_a_blended_episodes_peak_to_nsstcs_on_a_moving_start():
+    """On paper-nonzero's start a full blend from the second agent step raises the
+    force peak above NSSTC's; with the limit it stays at NSSTC's."""
+    nsstc = _blended_peak(0.0)
+    assert _blended_peak(1.0) > 1.2 * nsstc
+    limited = _blended_peak(1.0, controller_kwargs={"blend_force_limit": True})
+    assert limited <= nsstc * (1 + 1e-9)
+
+
+def test_the_blend_force_limit_plays_the_same_episode_in_the_scalar_and_the_vector_env():
+    kwargs = dict(
+        scenario="paper-nonzero",
+        control_period=0.25,
+        tunables=["surface_blend"],
+        controller_kwargs={"blend_force_limit": True},
+    )
+    actions = lambda k: np.array([0.6 if k % 3 else 1.0], dtype=np.float32)  # noqa: E731
+    scalar = gym.make("DPCraneGainSchedule-v0", **kwargs)
+    _, traj, _ = _scalar_episode(scalar, actions, NONZERO, seed=4)
+    vector = _vector("DPCraneGainSchedule-v0", 1, **kwargs)
+    steps = [0]
+
+    def act(obs):
+        a = actions(steps[0])[None]
+        steps[0] += 1
+        return a
+
+    record, _ = run_batch(vector, [4], act, record_internals=(), options=NONZERO)
+    mine = record.trajectory(0)
+    np.testing.assert_allclose(mine.force, traj.force, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(mine.state, traj.state, rtol=1e-12, atol=1e-12)
+
+
 # Safe ranges -------------------------------------------------------------------------
 def test_the_safe_ranges_keep_the_heavy_payload_bounded_and_the_default_ones_do_not():
     (lo, hi), gammas = SAFE_RANGES["theta"], SAFE_RANGES["gamma"]
@@ -863,18 +971,26 @@ def test_a_kick_schedule_as_a_prior_plays_the_same_episode_as_the_frontier_runs_
         assert mine[name] == pytest.approx(m[name][0], rel=1e-9)
 
 
-def test_the_gain_schedule_agent_acts_around_the_prior_its_page_found():
+def _schedule_agent_kwargs() -> dict:
     import yaml
 
-    from tools import lever_prior
+    from tools import lever_ceiling
 
-    entry = yaml.safe_load((lever_prior.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
-    prior = dict(entry["DPCraneGainSchedule-v0"]["env_kwargs"]["prior"])
-    assert lever_prior.DOC.exists(), f"run: {lever_prior.COMMAND}"
+    entry = yaml.safe_load((lever_ceiling.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
+    return entry["DPCraneGainSchedule-v0"]["env_kwargs"]
+
+
+def test_the_gain_schedule_agent_acts_around_the_prior_its_page_found():
+    from tools import lever_ceiling
+
+    env_kwargs = _schedule_agent_kwargs()
+    prior = dict(env_kwargs["prior"])
+    assert lever_ceiling.DOC.exists(), f"run: {lever_ceiling.COMMAND}"
     prior.pop("scale")
-    assert prior == lever_prior.page_prior(lever_prior.DOC.read_text()), (
-        f"sac.yml's prior is not the one {lever_prior.COMMAND} found"
+    assert prior == lever_ceiling.page_prior(lever_ceiling.DOC.read_text()), (
+        f"sac.yml's prior is not the one {lever_ceiling.COMMAND} found"
     )
+    assert env_kwargs["controller_kwargs"] == lever_ceiling.LIMIT
 
 
 def test_the_joint_search_finds_one_schedule_for_all_scenarios(monkeypatch):
@@ -914,38 +1030,54 @@ def test_the_frontier_figure_draws_the_blend_as_applied():
 
 
 # How far the channel reaches (tools/lever_ceiling.py) ----------------------------------
-def test_the_ceilings_prior_plays_the_agents_prior_through_the_varying_gains_path():
-    """The ceiling page's prior row (rebuilt from docs/LEVER_PRIOR.md, run with the gains
-    given per gain knot) is the episode the agent's env plays under the zero action."""
-    import yaml
-
+def test_the_ceilings_joint_schedule_is_the_episode_the_agents_env_plays_under_the_zero_action():
+    """The ceiling page's joint schedule (read back from its ``prior:`` block, run with
+    the gains given per gain knot and the blend force limit) is the episode the agent's
+    env plays under the zero action, with sac.yml's prior and controller keywords."""
     from crane_gym.metrics import episode_metrics
     from tools import lever_ceiling as lc
     from tools import lever_frontier as lf
 
-    gains, knots = lc.prior_schedule()
-    runner = lf.ScheduleRunner("paper-nonzero", 1)
+    gains, knots = lc.page_schedule()
+    runner = lf.ScheduleRunner("paper-nonzero", 1, lc.LIMIT)
     try:
-        record = runner.run(
-            knots[None], [9], lc._as_varying(gains)[None], np.array([True]), lc.GAIN_KNOTS
-        )
+        record = runner.run(knots[None], [9], gains[None], np.array([True]), lc.GAIN_KNOTS)
     finally:
         runner.close()
     mine = episode_metrics(record.trajectory(0))
     assert lc.window_parts(record.trajectory(0)).sum() == pytest.approx(mine["mae_position"])
-    entry = yaml.safe_load((lc.ROOT / "agents" / "hyperparams" / "sac.yml").read_text())
-    env_kwargs = entry["DPCraneGainSchedule-v0"]["env_kwargs"]
+    env_kwargs = _schedule_agent_kwargs()
     env = _vector(
         "DPCraneGainSchedule-v0",
         1,
         scenario="paper-nonzero",
         control_period=lf.CONTROL_PERIOD,
         prior=env_kwargs["prior"],
+        controller_kwargs=env_kwargs["controller_kwargs"],
     )
     played, _ = run_batch(env, [9], lambda obs: np.zeros((1, 7)), record_internals=())
     theirs = episode_metrics(played.trajectory(0))
     for name in lf.CRITERIA:
         assert mine[name] == pytest.approx(theirs[name], rel=1e-9)
+
+
+def test_a_family_prior_gives_back_the_schedule_it_was_made_from():
+    from tools import lever_ceiling as lc
+
+    rng = np.random.default_rng(1)
+    low, high = lc.agent_gain_bounds()
+    gains, knots = lc.rounded(
+        low[:, None] + rng.random((len(low), len(lc.GAIN_KNOTS))) * (high - low)[:, None],
+        rng.random(len(lc.KNOTS)),
+    )
+    back_gains, back_knots = lc.family_schedule(lc.family_prior(gains, knots))
+    np.testing.assert_allclose(back_gains, gains, rtol=1e-12)
+    np.testing.assert_allclose(back_knots, knots, atol=1e-4)  # the prior keeps 4 decimals
+    prior = lc.family_prior(gains, knots)
+    assert prior["values"]["surface_blend"][0] == 0.0  # the first step is NSSTC's
+    assert [v[0] for g, v in prior["values"].items() if g != "surface_blend"] == list(
+        lc.table3_gains()
+    )
 
 
 def test_gains_given_per_knot_are_piecewise_linear_in_time(monkeypatch):
@@ -988,10 +1120,13 @@ def test_the_ceiling_page_has_its_sections_and_names_its_command():
     results = {"paper-zero": {"cells": cells, "windows": windows}}
     found = {"paper-zero": lc.prior_schedule()}
     found["paper-zero"] = (lc._as_varying(found["paper-zero"][0]), found["paper-zero"][1])
-    text = lc.page(results, found, c, 1.0)
+    joint = lc.rounded(*found["paper-zero"])
+    text = lc.page(results, found, joint, c, 1.0)
     assert f"Generated by `{lc.COMMAND}`" in text
     for heading in ("## Where the position error lies", "## The schedules found"):
         assert heading in text
+    assert "## The agent's prior" in text
+    assert lc.page_prior(text) == lc.family_prior(*joint)
     assert "| paper-zero | this page's schedule | -30 %" in text
     assert f"(figures/{lc.FIGURE.name})" in text
     assert text.count("| theta at ") == len(lc.GAIN_KNOTS)
@@ -1028,7 +1163,8 @@ def test_the_frontier_and_ceiling_figures_draw_one_panel_per_entry(tmp_path, mon
     monkeypatch.setattr(lf, "FIGURE", tmp_path / "frontier.png")
     lf.plot({"blend": {"paper-zero": (None, knots)}, "kick": {"paper-zero": (None, knots)}})
     t = np.linspace(0.0, 10.0, 11)
-    results = {sc: {"t": t, "curves": np.ones((len(lc.ROWS), t.size))} for sc in ("a", "b", "c")}
+    curves = {row: np.ones(t.size) for row in (*lc.ROWS, lc.JOINT)}
+    results = {sc: {"t": t, "curves": curves} for sc in ("a", "b", "c")}
     lc.plot(results, tmp_path / "ceiling.png")
     frontier = matplotlib.image.imread(tmp_path / "frontier.png")
     ceiling = matplotlib.image.imread(tmp_path / "ceiling.png")

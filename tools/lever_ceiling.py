@@ -4,29 +4,33 @@ The gain-schedule agent's target asks, on each of paper-zero, paper-nonzero and
 mismatch, for a position MAE at least 20 % below NSSTC's at a payload MAE significantly
 lower and a peak force not significantly larger. ``tools.lever_frontier`` searches
 open-loop schedules of constant gains per scenario and ``tools.lever_prior`` one
-schedule for all three (the agent's prior). This tool widens the family and asks how far
-the position error can go under those constraints: each of the six gains piecewise
-linear through :data:`GAIN_KNOTS`, ``surface_blend`` through the frontier's knots, NSSTC
-alone over the first agent step (the ``kick`` form, so the initial force kick is
-NSSTC's). It searches each scenario on its own by the frontier's cross-entropy method,
-started from the prior, scored by the position change with the frontier's penalties for
-a payload MAE not 2 % below NSSTC's or a peak above it (the positioning cost against the
-best fixed gains, the target's fourth criterion, is left out: the question is the
-position error's reach). What a search finds is what the family reaches as far as the
-search goes, not a bound. The family is narrower in time than a policy that picks its
-gains every step, and wider in amplitude than the shipped agent, whose residual moves
-each tunable by an eighth of its range around the prior.
+schedule for all three. This tool widens the family and asks how far the position error
+can go under those constraints: each of the six gains piecewise linear through
+:data:`GAIN_KNOTS`, ``surface_blend`` through the frontier's knots, NSSTC alone over the
+first agent step (the ``kick`` form, so the initial force kick is NSSTC's). It searches
+each scenario on its own by the frontier's cross-entropy method, started from
+``tools.lever_prior``'s schedule, scored by the position change with the frontier's
+penalties for a payload MAE not 2 % below NSSTC's or a peak above it (the positioning
+cost against the best fixed gains, the target's fourth criterion, is left out: the
+question is the position error's reach). What a search finds is what the family reaches
+as far as the search goes, not a bound. The family is narrower in time than a policy
+that picks its gains every step.
 
-The page runs NSSTC, the prior and each scenario's schedule on validation seeds
-(``VALIDATION_SEED_START`` onward; the benchmark's held-out seeds stay unseen), and
-splits their position MAE over time windows to show where each cut lies.
+Then it searches one schedule for all the scenarios at once, under NSSTC's blend force
+limit (``SurfaceParams.blend_force_limit``), from the first scenario's schedule and by
+the worst of their scores: that schedule is the gain-schedule agent's prior, and the page
+ends with it as the ``prior:`` block of ``agents/hyperparams/sac.yml``.
+
+The page runs NSSTC, ``tools.lever_prior``'s schedule and the schedules found on
+validation seeds (``VALIDATION_SEED_START`` onward; the benchmark's held-out seeds stay
+unseen), and splits their position MAE over time windows to show where each cut lies.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import pairwise
 from pathlib import Path
 
@@ -54,10 +58,9 @@ from tools.lever_frontier import (
     save_figure,
     set_rows,
     table3_gains,
-    unit_gains,
 )
 from tools.lever_prior import DOC as PRIOR_DOC
-from tools.lever_prior import PENALTY, page_prior, schedule_of
+from tools.lever_prior import PENALTY, page_prior, prior_block, schedule_of
 
 COMMAND = "python -m tools.lever_ceiling"
 DOC = ROOT / "docs" / "LEVER_CEILING.md"
@@ -69,6 +72,10 @@ WINDOWS = (0.0, 1.0, 2.0, 3.0, 5.0, 10.0)
 #: The page counts the part of a cut after this time [s] as late.
 LATE = 3.0
 ROWS = ("NSSTC", "the prior", "this page's schedule")
+#: The row of the one schedule for all three scenarios under the blend force limit.
+JOINT = "one schedule for all three, limited"
+#: NSSTC's keywords for it (``SurfaceParams.blend_force_limit``).
+LIMIT = {"blend_force_limit": True}
 
 
 @dataclass(frozen=True)
@@ -76,6 +83,7 @@ class Ceiling:
     population: int = 32
     elites: int = 8
     iterations: int = 40
+    joint_iterations: int = 30  # the joint search's rounds: each runs all the scenarios
     search_seeds: int = 12  # per candidate, paper cases: their payload sway varies by seed
     mismatch_search_seeds: int = 32  # a plant per seed: sway and peak vary much between plants
     eval_seeds: int = 100
@@ -86,24 +94,24 @@ class Ceiling:
 
 
 def prior_schedule() -> tuple[np.ndarray, np.ndarray]:
-    """The agent's prior (the block of docs/LEVER_PRIOR.md) as ``(gains, knots)``."""
+    """docs/LEVER_PRIOR.md's schedule (where the searches start) as ``(gains, knots)``."""
     return schedule_of(page_prior(PRIOR_DOC.read_text()))
 
 
 class _Space:
     """Candidates as points of the unit cube: the six gains at each of :data:`GAIN_KNOTS`
-    (on the agent's ranges), then the blend at each of :data:`KNOTS`."""
+    (on the agent's ranges), then the blend at each of :data:`KNOTS`; the first round
+    samples around ``start`` (``(gains (6, len(GAIN_KNOTS)), knots)``)."""
 
-    def __init__(self, c: Ceiling):
+    def __init__(self, c: Ceiling, start):
         self.low, self.high = agent_gain_bounds()
-        gains, knots = prior_schedule()
-        unit = unit_gains(gains)
-        self.mean = np.concatenate([np.repeat(unit, len(GAIN_KNOTS)), knots])
+        gains, knots = start
+        unit = (np.clip(gains, self.low[:, None], self.high[:, None]) - self.low[:, None]) / (
+            self.high - self.low
+        )[:, None]
+        self.mean = np.concatenate([unit.ravel(), knots])
         self.spread = np.concatenate(
-            [
-                np.full(unit.size * len(GAIN_KNOTS), c.gain_spread),
-                np.full(len(KNOTS), c.blend_spread),
-            ]
+            [np.full(unit.size, c.gain_spread), np.full(len(KNOTS), c.blend_spread)]
         )
 
     def split(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,28 +138,105 @@ def nsstc_set() -> tuple[np.ndarray, np.ndarray]:
     return _as_varying(table3_gains()), np.zeros(len(KNOTS))
 
 
-def search(scenario: str, c: Ceiling) -> tuple[np.ndarray, np.ndarray]:
-    """The best ``(gains, knots)`` of the family on ``scenario``'s search seeds."""
-    space = _Space(c)
-    n = c.mismatch_search_seeds if scenario == "mismatch" else c.search_seeds
-    seeds = np.tile(TUNE_SEED_START + np.arange(n), c.population + 1)
-    runner = ScheduleRunner(scenario, (c.population + 1) * n)
+class _Scorer:
+    """Scores candidates on one scenario's search seeds against NSSTC in the same batch:
+    the position change, with penalties for a miss of the payload or peak constraint."""
 
-    def score(points):
-        gains, knots = space.split(points)
-        sets = [nsstc_set(), *zip(gains, knots)]
-        g, k, start = _batch(sets, n)
-        values = runner.metrics(k, seeds, g, start, GAIN_KNOTS)
-        means = {m: values[m].reshape(-1, n).mean(axis=1) for m in CRITERIA}
-        return _score({m: means[m][1:] / means[m][0] - 1.0 for m in CRITERIA}, c.penalty)
+    def __init__(self, scenario: str, c: Ceiling, controller_kwargs=None):
+        self.n = c.mismatch_search_seeds if scenario == "mismatch" else c.search_seeds
+        self.seeds = np.tile(TUNE_SEED_START + np.arange(self.n), c.population + 1)
+        self.penalty = c.penalty
+        self.runner = ScheduleRunner(scenario, (c.population + 1) * self.n, controller_kwargs)
 
+    def __call__(self, gains, knots) -> np.ndarray:
+        g, k, start = _batch([nsstc_set(), *zip(gains, knots)], self.n)
+        values = self.runner.metrics(k, self.seeds, g, start, GAIN_KNOTS)
+        means = {m: values[m].reshape(-1, self.n).mean(axis=1) for m in CRITERIA}
+        return _score({m: means[m][1:] / means[m][0] - 1.0 for m in CRITERIA}, self.penalty)
+
+    def close(self) -> None:
+        self.runner.close()
+
+
+def search(scenarios, c: Ceiling, start, controller_kwargs=None) -> tuple[np.ndarray, np.ndarray]:
+    """The best ``(gains, knots)`` of the family on the search seeds of ``scenarios``,
+    started from ``start``: by the worst of their scores, so one schedule must keep every
+    scenario's constraints while it cuts the smallest of their position errors."""
+    space = _Space(c, start)
+    scorers = []
     try:
+        for scenario in scenarios:
+            scorers.append(_Scorer(scenario, c, controller_kwargs))
+
+        def score(points):
+            gains, knots = space.split(points)
+            return np.max([scorer(gains, knots) for scorer in scorers], axis=0)
+
         shape = (c.population, c.elites, c.iterations)
         best = cross_entropy(score, space.mean, space.spread, shape, c.seed, include_start=True)
     finally:
-        runner.close()
+        for scorer in scorers:
+            scorer.close()
     gains, knots = space.split(best[None])
     return gains[0], knots[0]
+
+
+def printed(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A schedule as the page's schedule table shows it (:func:`_schedule_lines`), so
+    that a search started from a schedule of the page starts where the page says."""
+    gains = np.array([[float(_gain_text(v)) for v in row] for row in gains])
+    return gains, np.array([float(_blend_text(v)) for v in knots])
+
+
+def _gain_text(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def _blend_text(value: float) -> str:
+    return f"{value:.2f}"
+
+
+def rounded(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A schedule of the family as the page prints it: gains to three significant
+    digits (kept in the agent's ranges), blends to two decimals."""
+    low, high = agent_gain_bounds()
+    gains = np.array([[float(f"{v:.3g}") for v in row] for row in gains])
+    return np.clip(gains, low[:, None], high[:, None]), np.round(knots, 2)
+
+
+def family_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
+    """A schedule of the family as the tuning envs' ``prior=`` (without its scale):
+    Table 3's gains and no blend at 0 s, then at each of the prior's times the gains
+    and the blend the family gives there. Between two of those times both are linear
+    (the times hold :data:`GAIN_KNOTS` and the blend's knots after the first), so at
+    every agent step the prior gives the family's values."""
+    times = [0.0, CONTROL_PERIOD, *KNOTS[1:]]
+    if not set(GAIN_KNOTS) <= set(times) or not CONTROL_PERIOD < KNOTS[1]:
+        raise ValueError(f"the prior's times {times} must hold the gain knots {GAIN_KNOTS}")
+    values = {
+        g: [float(t3), *(float(f"{np.interp(t, GAIN_KNOTS, row):.6g}") for t in times[1:])]
+        for g, t3, row in zip(GAINS, table3_gains(), gains)
+    }
+    blend = [0.0, float(np.interp(CONTROL_PERIOD, KNOTS, knots)), *map(float, knots[1:])]
+    values["surface_blend"] = [round(b, 4) for b in blend]
+    return {"times": times, "values": values}
+
+
+def family_schedule(prior: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The ``(gains, knots)`` of the family a ``prior=`` of :func:`family_prior` holds; the
+    blend at 0 s, which a kick-form episode never applies, is taken on the line
+    through the prior's blend at :data:`CONTROL_PERIOD` and at the second knot."""
+    times, values = prior["times"], prior["values"]
+    gains = np.array([np.interp(GAIN_KNOTS, times, values[g]) for g in GAINS])
+    blend = np.interp(KNOTS[1:], times, values["surface_blend"])
+    at_step = float(np.interp(CONTROL_PERIOD, times, values["surface_blend"]))
+    first = blend[0] + (at_step - blend[0]) * KNOTS[1] / (KNOTS[1] - CONTROL_PERIOD)
+    return gains, np.concatenate([[np.clip(first, 0.0, 1.0)], blend])
+
+
+def page_schedule(text: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The joint schedule the page holds (its ``prior:`` block), as ``(gains, knots)``."""
+    return family_schedule(page_prior(DOC.read_text() if text is None else text))
 
 
 def window_parts(traj, edges=WINDOWS) -> np.ndarray:
@@ -163,34 +248,48 @@ def window_parts(traj, edges=WINDOWS) -> np.ndarray:
     return np.bincount(window, weights=error, minlength=len(edges) - 1) / error.size
 
 
-def evaluate(scenario: str, found, c: Ceiling) -> dict:
-    """NSSTC, the prior and ``found`` on the validation seeds: the paired cells of the
-    prior and of ``found`` against NSSTC, each's mean window parts, and each's mean
-    distance to the target on the record's time grid (for the figure)."""
-    n = c.eval_seeds
-    gains, knots = prior_schedule()
-    sets = [nsstc_set(), (_as_varying(gains), knots), found]
-    g, k, start = _batch(sets, n)
+def _record(scenario: str, sets, n: int, nsstc_first: bool, controller_kwargs=None):
+    """The batch record of each ``(gains, knots)`` of ``sets`` on the ``n`` validation
+    seeds; every set starts as NSSTC (the kick form), the first one is NSSTC itself if
+    ``nsstc_first``."""
+    if nsstc_first:
+        g, k, start = _batch(sets, n)
+    else:
+        (g, k), start = set_rows(sets, n), np.ones(len(sets) * n, bool)
     seeds = np.tile(VALIDATION_SEED_START + np.arange(n), len(sets))
-    runner = ScheduleRunner(scenario, len(sets) * n)
+    runner = ScheduleRunner(scenario, len(sets) * n, controller_kwargs)
     try:
-        record = runner.run(k, seeds, g, start, GAIN_KNOTS)
+        return runner.run(k, seeds, g, start, GAIN_KNOTS)
     finally:
         runner.close()
-    trajectories = [record.trajectory(i) for i in range(len(sets) * n)]
+
+
+def evaluate(scenario: str, found, c: Ceiling, joint=None) -> dict:
+    """NSSTC, the prior, ``found`` and (if given) ``joint`` under the blend force limit
+    on the validation seeds: the paired cells of each against NSSTC, each's mean window
+    parts, and each's mean distance to the target on the record's time grid (for the
+    figure). NSSTC, which never blends, is the same episode with the limit or without."""
+    n = c.eval_seeds
+    gains, knots = prior_schedule()
+    records = [_record(scenario, [nsstc_set(), (_as_varying(gains), knots), found], n, True)]
+    rows = list(ROWS)
+    if joint is not None:
+        records.append(_record(scenario, [joint], n, False, LIMIT))
+        rows.append(JOINT)
+    trajectories = [r.trajectory(i) for r in records for i in range(r.num_runs)]
     metrics = [_criteria(tr) for tr in trajectories]
-    parts = np.array([window_parts(tr) for tr in trajectories]).reshape(len(sets), n, -1)
-    values = {m: np.array([r[m] for r in metrics]).reshape(len(sets), n) for m in CRITERIA}
+    parts = np.array([window_parts(tr) for tr in trajectories]).reshape(len(rows), n, -1)
+    values = {m: np.array([r[m] for r in metrics]).reshape(len(rows), n) for m in CRITERIA}
     cells = {
         row: {m: _paired(values[m][j], values[m][0], c.seed) for m in CRITERIA}
-        for j, row in enumerate(ROWS[1:], start=1)
+        for j, row in enumerate(rows[1:], start=1)
     }
-    curves = np.nanmean(_error_curves(record).reshape(len(sets), n, -1), axis=1)
+    curves = np.concatenate([_error_curves(r) for r in records]).reshape(len(rows), n, -1)
     return {
         "cells": cells,
-        "windows": dict(zip(ROWS, parts.mean(axis=1))),
-        "t": record.t,
-        "curves": curves,
+        "windows": dict(zip(rows, parts.mean(axis=1))),
+        "t": records[0].t,
+        "curves": dict(zip(rows, np.nanmean(curves, axis=1))),
     }
 
 
@@ -257,7 +356,7 @@ def _schedule_lines(found: dict) -> list[str]:
     names = [f"{g} at {k:g} s" for g in GAINS for k in GAIN_KNOTS]
     names += [f"surface_blend at {k:g} s" for k in KNOTS]
     columns = [
-        [f"{v:.3g}" for v in gains.ravel()] + [f"{v:.2f}" for v in knots]
+        [_gain_text(v) for v in gains.ravel()] + [_blend_text(v) for v in knots]
         for gains, knots in found.values()
     ]
     lines = ["| tunable | " + " | ".join(found) + " |", "|---|" + "---|" * len(found)]
@@ -266,9 +365,11 @@ def _schedule_lines(found: dict) -> list[str]:
     return lines
 
 
-def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
-    p = _adjusted({row: {sc: results[sc]["cells"][row] for sc in results} for row in ROWS[1:]})
+def page(results: dict, found: dict, joint, c: Ceiling, seconds: float) -> str:
+    rows = list(next(iter(results.values()))["cells"])
+    p = _adjusted({row: {sc: results[sc]["cells"][row] for sc in results} for row in rows})
     tests = sum(len(cells) for row in p.values() for cells in row.values())
+    first = next(iter(found))
     lines = [
         "# How far the gain-schedule channel moves the position error",
         "",
@@ -276,9 +377,10 @@ def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
         "",
         "The gain-schedule agent's target asks, on each scenario below, for a position MAE "
         f"at least {LEVER_POSITION_GAIN:.0%} below NSSTC's at a payload MAE significantly "
-        "lower and a peak force not significantly larger. Its prior "
-        "([LEVER_PRIOR.md](LEVER_PRIOR.md)) is one open-loop schedule for all three "
-        "scenarios, with constant gains; [LEVER_FRONTIER.md](LEVER_FRONTIER.md) searches "
+        "lower and a peak force not significantly larger. The prior of "
+        '[LEVER_PRIOR.md](LEVER_PRIOR.md) ("the prior" below) is one open-loop '
+        "schedule for all three scenarios, with constant gains; "
+        "[LEVER_FRONTIER.md](LEVER_FRONTIER.md) searches "
         "such schedules per scenario. This page widens the family and searches each "
         "scenario on its own: each of the six gains piecewise linear through "
         f"{', '.join(f'{k:g}' for k in GAIN_KNOTS)} s (inside the agent's ranges), "
@@ -294,10 +396,20 @@ def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
         "far the position error can go under the other three. What the search finds is what "
         "this family reaches as far as the search goes, not a bound: the family is narrower "
         "in time than a policy that picks its gains every step, and wider in amplitude than "
-        "the shipped agent, whose residual moves each tunable by an eighth of its range "
-        "around the prior.",
+        "the gain-schedule agent, whose residual moves each tunable by a fraction of its "
+        "range around its prior.",
         "",
-        f"NSSTC, the prior and each scenario's schedule then run on {c.eval_seeds} "
+        f"Last, one schedule for {', '.join(found)} at once ({JOINT}): NSSTC with its blend "
+        "force limit (`blend_force_limit` of `baselines.params.SurfaceParams`: the blend "
+        "is held back wherever it would raise the commanded force above the larger of the "
+        "episode's peak so far and the force without any blend, so a fast surface early "
+        "in a move cannot add to the force peak on a start that is already moving), "
+        f"searched as above but in {c.joint_iterations} rounds, from {first}'s schedule (as "
+        "the last table prints it), and by the worst of the scenarios' "
+        "scores, so the one schedule must keep every scenario's constraints. It is the "
+        "gain-schedule agent's prior (the last section).",
+        "",
+        f"NSSTC, the prior and the schedules found then run on {c.eval_seeds} "
         f"validation seeds per scenario from {VALIDATION_SEED_START}. Each change is the "
         "paired mean difference over NSSTC's mean, with its seeded bootstrap 95% "
         "interval; p: two-sided Wilcoxon signed-rank test, Holm-corrected over the "
@@ -323,7 +435,16 @@ def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
         "",
         "## The schedules found",
         "",
-        *_schedule_lines(found),
+        *_schedule_lines({**found, JOINT: joint}),
+        "",
+        "## The agent's prior",
+        "",
+        f"The last column above ({JOINT}) as the tuning envs' `prior=`, with "
+        f"`controller_kwargs: {{blend_force_limit: true}}` beside it "
+        "(agents/hyperparams/sac.yml carries both, with the residual's scale; a test pins "
+        "them equal):",
+        "",
+        *prior_block(family_prior(*joint)),
         "",
     ]
     return "\n".join(lines)
@@ -332,7 +453,7 @@ def page(results: dict, found: dict, c: Ceiling, seconds: float) -> str:
 def plot(results: dict, figure: Path = FIGURE) -> None:
     fig, axes = figure_row(len(results))
     for ax, (sc, result) in zip(axes, results.items()):
-        for row, curve in zip(ROWS, result["curves"]):
+        for row, curve in result["curves"].items():
             ax.plot(result["t"], curve, label=row)
         ax.set_title(sc)
         ax.set_xlabel("t [s]")
@@ -349,15 +470,22 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     c = Ceiling(iterations=args.iterations, eval_seeds=args.eval_seeds)
     start = time.perf_counter()
-    found, results = {}, {}
+    gains, knots = prior_schedule()
+    found = {sc: search([sc], c, (_as_varying(gains), knots)) for sc in args.scenarios}
+    print(f"searched each scenario ({time.perf_counter() - start:.0f} s)", flush=True)
+    first = printed(*found[args.scenarios[0]])
+    joint_search = replace(c, iterations=c.joint_iterations)
+    joint = rounded(*search(args.scenarios, joint_search, first, LIMIT))
+    print(f"searched them at once ({time.perf_counter() - start:.0f} s)", flush=True)
+    results = {}
     for sc in args.scenarios:
-        found[sc] = search(sc, c)
-        results[sc] = evaluate(sc, found[sc], c)
-        cells = results[sc]["cells"][ROWS[2]]
-        changes = ", ".join(f"{m} {cells[m]['relative'].mean:+.2%}" for m in CRITERIA)
-        print(f"{sc}: {changes} ({time.perf_counter() - start:.0f} s)", flush=True)
+        results[sc] = evaluate(sc, found[sc], c, joint)
+        for row in (ROWS[2], JOINT):
+            cells = results[sc]["cells"][row]
+            changes = ", ".join(f"{m} {cells[m]['relative'].mean:+.2%}" for m in CRITERIA)
+            print(f"{sc}, {row}: {changes}", flush=True)
     plot(results, args.doc.parent / "figures" / FIGURE.name)
-    args.doc.write_text(page(results, found, c, time.perf_counter() - start))
+    args.doc.write_text(page(results, found, joint, c, time.perf_counter() - start))
     print(f"wrote {args.doc}")
     return 0
 

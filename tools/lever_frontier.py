@@ -124,9 +124,9 @@ class ScheduleRunner:
     one batch of the native vector env. A schedule is its six gains (constant, or
     piecewise linear in time, :meth:`run`) and its ``surface_blend`` at each knot; the
     env's ranges are the defaults, wide enough for Table 3, the agent's ranges and the
-    best fixed gains alike."""
+    best fixed gains alike; ``controller_kwargs`` go to NSSTC (``blend_force_limit=``)."""
 
-    def __init__(self, scenario: str, num_envs: int):
+    def __init__(self, scenario: str, num_envs: int, controller_kwargs: dict | None = None):
         self.env = gym.make_vec(
             ENV_ID,
             num_envs=num_envs,
@@ -135,6 +135,7 @@ class ScheduleRunner:
             control_period=CONTROL_PERIOD,
             tunables=list(TUNABLES),
             ranges=None,
+            controller_kwargs=controller_kwargs,
         ).unwrapped
         self.num_envs = num_envs
         self.horizon = float(self.env.episode_duration)  # [s], for a stopped episode's cost

@@ -76,23 +76,29 @@ DPCraneGainSchedule-v0:
     baseline_subtracted: true
     observe_plant: true
     observe_progress: true
-    # The action is a residual (scale 0.25 in normalised units, an eighth of each range
-    # each way) around an open-loop schedule: the one "kick" schedule (NSSTC over the
-    # first step, then constant gains and an F blend that rises at 2 s) that
-    # python -m tools.lever_prior found for the three target scenarios at once
-    # (docs/LEVER_PRIOR.md, whose block a test pins equal to this one;
-    # agents/zoo/NOTES.md items 10 and 11).
+    # NSSTC holds the F blend back wherever it would raise the commanded force above
+    # the larger of the episode's peak so far and the force without the blend
+    # (SurfaceParams.blend_force_limit), so an early blend cannot add to the force peak
+    # on a start that is already moving.
+    controller_kwargs:
+      blend_force_limit: true
+    # The action is a residual (scale 0.05 in normalised units, a fortieth of each range
+    # each way) around an open-loop schedule: the one schedule (NSSTC over the first
+    # step, then each gain piecewise linear in time and an F blend schedule) that
+    # python -m tools.lever_ceiling found for the three target scenarios at once under
+    # that limit (docs/LEVER_CEILING.md, whose block a test pins equal to this one;
+    # agents/zoo/NOTES.md items 10, 11 and 15).
     prior:
       times: [0, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 6]
       values:
-        theta: [3, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9, 2.9]
-        gamma: [50, 10, 10, 10, 10, 10, 10, 10, 10, 10]
-        lambda1: [30, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85, 5.85]
-        lambda2: [30, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99, 9.99]
-        lambda3: [20, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5, 16.5]
-        lambda4: [5, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928, 0.928]
-        surface_blend: [0, 0.065, 0.13, 0.2, 0.03, 0.85, 0.96, 1, 0.72, 0.98]
-      scale: 0.25
+        theta: [3, 2.92, 2.888, 2.824, 2.76, 2.698, 2.636, 2.574, 2.45, 2.45]
+        gamma: [50, 54, 52.84, 50.52, 48.2, 51.58, 54.96, 58.34, 65.1, 65.1]
+        lambda1: [30, 2.18, 5.244, 11.372, 17.5, 15.19, 12.88, 10.57, 5.95, 5.95]
+        lambda2: [30, 9.24, 14.592, 25.296, 36, 28.8904, 21.7808, 14.6712, 0.452, 0.452]
+        lambda3: [20, 14.8, 13.826, 11.878, 9.93, 8.606, 7.282, 5.958, 3.31, 3.31]
+        lambda4: [5, 1.92, 1.758, 1.434, 1.11, 1.0074, 0.9048, 0.8022, 0.597, 0.597]
+        surface_blend: [0, 0.275, 0.31, 0, 0.01, 0.88, 0.88, 0.92, 0.39, 0.66]
+      scale: 0.05
   # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
   # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and the same
   # transitions and gradient steps as a 50 ms step cover five times the episodes. The

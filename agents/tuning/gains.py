@@ -115,7 +115,10 @@ class GainStudy:
         }
 
     def default_name(self) -> str:
-        return f"{self.baseline}-{self.scenario}-{self.cost_name}-{'-'.join(self.params)}"
+        """The study's name: what it searches, and any fixed controller parameters (a
+        study with other fixed ones is another study)."""
+        fixed = "".join(f"-{k}={v}" for k, v in sorted(self.controller_kwargs.items()))
+        return f"{self.baseline}-{self.scenario}-{self.cost_name}-{'-'.join(self.params)}{fixed}"
 
     def config(self) -> dict:
         return {

@@ -18,8 +18,9 @@ import os
 import platform
 import shutil
 import time
+from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +70,8 @@ class Campaign:
     doc: str = "docs/TUNING.md"
     #: The online agent these fixed gains are the yardstick of (the page says so).
     yardstick_for: str = "an online tuner (`DPCraneTuning-v0`)"
+    #: Controller parameters held fixed in every study (that agent's controller).
+    controller_kwargs: Mapping = field(default_factory=dict)
 
 
 #: The searched spaces: ``(label, params)``; a space's best set is
@@ -94,6 +97,17 @@ CAMPAIGNS = {
         yardstick_for=(
             f"the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `{LEVER_REWARD}` reward)"
         ),
+    ),
+    "lever-limited": Campaign(
+        ("paper-zero", "paper-nonzero", "random-ic", "mismatch", "noisy", "wind", "s-curve"),
+        (("schedule-limited", LEVER_SPACES[0][1]),),
+        cost=LEVER_REWARD,
+        doc="docs/TUNING_LEVER_LIMITED.md",
+        yardstick_for=(
+            f"the gain-schedule agent (`DPCraneGainSchedule-v0`, on the `{LEVER_REWARD}` "
+            "reward, whose NSSTC has the blend force limit)"
+        ),
+        controller_kwargs={"blend_force_limit": True},
     ),
 }
 
@@ -141,6 +155,7 @@ def _spec(c: Campaign, scenario: str, params) -> GainStudy:
         episodes=c.episodes,
         seed_start=TUNE_SEED_START,
         episode_duration=c.episode_duration,
+        controller_kwargs=c.controller_kwargs,
     )
 
 
@@ -291,6 +306,12 @@ def _throughput(c: Campaign, summaries, tuning_seconds: float) -> list[str]:
     return lines
 
 
+def _fixed(kwargs: Mapping) -> str:
+    """Fixed controller parameters as the page names them (the agent's, as its YAML)."""
+    shown = (f"`{k}: {str(v).lower() if isinstance(v, bool) else v}`" for k, v in kwargs.items())
+    return ", ".join(shown)
+
+
 def _campaign(c: Campaign) -> list[str]:
     scenarios = ", ".join(f"`{s}`" for s in c.scenarios)
     spaces = "; ".join(f"`{label}` = " + ", ".join(params) for label, params in c.spaces)
@@ -298,7 +319,8 @@ def _campaign(c: Campaign) -> list[str]:
     defaults = _spec(c, c.scenarios[0], space.names).default_params()
     lines = [
         f"* Scenarios: {scenarios}; {c.episode_duration:g} s episodes, NSSTC-ISM inside "
-        "`DPCraneResidual-v0` with a zero residual, recorded at 1 kHz.",
+        "`DPCraneResidual-v0` with a zero residual, recorded at 1 kHz"
+        + (f", with {_fixed(c.controller_kwargs)} in every trial." if c.controller_kwargs else "."),
         f"* Search spaces: {spaces} (`agents.tuning.space`, the online tuning env's ranges):",
         "",
         "| parameter | range | scale | Table 3 |",

@@ -657,7 +657,7 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     | ``observe_plant`` | ``False`` | append the plant columns |
     | ``observe_progress`` | ``False`` | append the elapsed time and the peak force so far |
     | ``prior`` | ``None`` | an open-loop schedule the action is a residual around (below) |
-    | ``controller_kwargs`` | ``None`` | overrides of the controller's parameters |
+    | ``controller_kwargs`` | ``None`` | the controller's parameters (``blend_force_limit=``) |
     | every ``DPCraneEnv`` keyword | | the crane (``scenario=``, ``control_period=``, ...) |
 
     Bad input raises ``ValueError``: an unknown tunable, ``low >= high``, a theta
@@ -677,7 +677,10 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     ``baselines.envs.make_tuning_env``. ``DPCraneGainSchedule-v0`` is the same env
     with every NSSTC tunable (theta, gamma, lambda1..lambda4, surface_blend),
     ``ranges="safe"`` and ``reward="tracking"``: the extended tuner (its shipped agent
-    trains with ``reward="positioning"``, ``agents/hyperparams/sac.yml``). The controller
+    trains with ``reward="positioning"`` and NSSTC's blend force limit,
+    ``controller_kwargs={"blend_force_limit": True}``: the blend is held back wherever it
+    would raise the commanded force above the episode's peak so far;
+    ``agents/hyperparams/sac.yml``). The controller
     computes on the measured state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
     ## Version History
