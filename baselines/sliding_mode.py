@@ -111,7 +111,8 @@ class SlidingModeController(BatchedController):
         self.reaching_offset = np.zeros(n)
         self._offset_active = False
         self._F_designed = None  # designed on first use of surface_blend
-        self.peak_command = np.zeros(n)  # the episode's largest |force|, for the blend limit
+        # The episode's largest |force|, kept only under the blend limit (else zeros).
+        self.peak_command = np.zeros(n)
 
     @property
     def model(self) -> straight_line.BatchedFunction:

@@ -598,6 +598,21 @@ def test_the_blend_force_limit_tracks_the_episode_peak_and_changes_nothing_witho
         make_controller("nsstc", blend_force_limit="yes")
 
 
+def test_the_blend_force_limit_leaves_unblended_rows_and_a_zero_slope_as_nsstc():
+    """In a blended batch under the limit, rows without a blend and a row at the target
+    (where the two surfaces' feedback agree) get NSSTC's force bit for bit."""
+    rng = np.random.default_rng(5)
+    states = rng.normal(0, [0.5, 0.3, 0.1, 0.3, 0.1, 0.3], (4, 6))
+    ref = np.tile([1.0, 0, 0, 0, 0, 0], (4, 1))
+    states[3] = ref[3]  # zero error: F e is zero for every blend
+    limited, _, unblended = _limited_pair(states, ref, np.array([0.7, 0.0, 0.0, 0.9]), 5.0)
+    assert limited._blended
+    u = limited.evaluate(states, ref).force
+    u0 = unblended.evaluate(states, ref).force
+    assert np.isfinite(u).all()
+    np.testing.assert_array_equal(u[1:], u0[1:])
+
+
 def _blended_peak(blend: float, **kwargs) -> float:
     """The force peak of paper-nonzero's seed 5 under NSSTC with ``blend`` from the
     second 250 ms agent step on (none over the first, so the initial kick is NSSTC's)."""
@@ -619,7 +634,7 @@ def _blended_peak(blend: float, **kwargs) -> float:
     return episode_metrics(record.trajectory(0))["peak_force"]
 
 
-def test_the_blend_force_limit_holds_a_blended_episodes_peak_to_nsstcs_on_a_moving_start():
+def test_the_blend_force_limit_holds_a_full_blend_to_nsstcs_peak_on_paper_nonzeros_start():
     """On paper-nonzero's start a full blend from the second agent step raises the
     force peak above NSSTC's; with the limit it stays at NSSTC's."""
     nsstc = _blended_peak(0.0)
@@ -940,7 +955,7 @@ def test_the_full_frontier_searches_the_agents_ranges_and_holds_the_best_fixed_g
         lf._block_size([7, 8, 8, 7])
 
 
-# The agent's prior (tools/lever_prior.py) ----------------------------------------------
+# The first prior (tools/lever_prior.py) ------------------------------------------------
 def test_a_kick_schedule_as_a_prior_plays_the_same_episode_as_the_frontier_runs_it():
     """The page's evaluation describes the env the agent acts in: the ``kick`` schedule
     through ``ScheduleRunner`` and its ``prior=`` under the zero action agree."""

@@ -25,7 +25,8 @@ seeds (``TUNE_SEED_START`` onward), in three forms:
 The best of each search is then run on the benchmark's held-out seeds, paired with
 NSSTC (and, for ``full`` and ``kick``, with the best fixed gains), and written to
 ``docs/LEVER_FRONTIER.md`` with its figure. :func:`search_jointly` searches one schedule
-for several scenarios at once (``tools.lever_prior``, the agent's prior).
+for several scenarios at once (``tools.lever_prior``, where ``tools.lever_ceiling``'s
+searches start).
 
 What it shows is what one searched schedule reaches, not a bound: a search that finds
 no schedule meeting the criteria does not show that none exists; and a schedule tuned

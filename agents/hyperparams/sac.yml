@@ -78,8 +78,8 @@ DPCraneGainSchedule-v0:
     observe_progress: true
     # NSSTC holds the F blend back wherever it would raise the commanded force above
     # the larger of the episode's peak so far and the force without the blend
-    # (SurfaceParams.blend_force_limit), so an early blend cannot add to the force peak
-    # on a start that is already moving.
+    # (SurfaceParams.blend_force_limit), so an early blend by itself cannot push the
+    # command past that on a start that is already moving.
     controller_kwargs:
       blend_force_limit: true
     # The action is a residual (scale 0.05 in normalised units, a fortieth of each range

@@ -679,7 +679,8 @@ class DPCraneTuningEnv(ControllerLoopEnv):
     ``ranges="safe"`` and ``reward="tracking"``: the extended tuner (its shipped agent
     trains with ``reward="positioning"`` and NSSTC's blend force limit,
     ``controller_kwargs={"blend_force_limit": True}``: the blend is held back wherever it
-    would raise the commanded force above the episode's peak so far;
+    would raise the commanded force above the larger of the episode's peak so far and
+    the force without the blend;
     ``agents/hyperparams/sac.yml``). The controller
     computes on the measured state and tracks ``X^d(t)``, as in ``DPCraneResidualEnv``.
 
