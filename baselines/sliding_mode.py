@@ -202,14 +202,15 @@ class SlidingModeController(BatchedController):
         if self._offset_active:
             v_sw = v_sw + self.reaching_offset
         u_sw = v_sw / gamma_b
+        u_model = -gamma_g / gamma_b  # u_eq without the state feedback
         fe = rows_dot(e, self.F)
         if self._blended:  # F(sigma) e, exactly F e where sigma = 0
             designed = rows_dot(e, self._F_designed)
             sigma = self.surface_blend
             if self.surface.blend_force_limit:
-                sigma = self._limited_blend(sigma, u_sw - gamma_g / gamma_b - fe, designed - fe)
+                sigma = self._limited_blend(sigma, u_sw + u_model - fe, designed - fe)
             fe = (1.0 - sigma) * fe + sigma * designed
-        u_eq = -gamma_g / gamma_b - fe
+        u_eq = u_model - fe
         return Evaluation(
             xi,
             self.w_state.copy(),

@@ -58,9 +58,18 @@ from tools.lever_frontier import (
     save_figure,
     set_rows,
     table3_gains,
+    unit_gains,
 )
 from tools.lever_prior import DOC as PRIOR_DOC
-from tools.lever_prior import PENALTY, page_prior, prior_block, schedule_of
+from tools.lever_prior import (
+    PENALTY,
+    blend_knots,
+    page_prior,
+    prior_blend,
+    prior_block,
+    prior_times,
+    schedule_of,
+)
 
 COMMAND = "python -m tools.lever_ceiling"
 DOC = ROOT / "docs" / "LEVER_CEILING.md"
@@ -106,9 +115,7 @@ class _Space:
     def __init__(self, c: Ceiling, start):
         self.low, self.high = agent_gain_bounds()
         gains, knots = start
-        unit = (np.clip(gains, self.low[:, None], self.high[:, None]) - self.low[:, None]) / (
-            self.high - self.low
-        )[:, None]
+        unit = unit_gains(np.asarray(gains).T).T  # (6, len(GAIN_KNOTS)), each knot's column
         self.mean = np.concatenate([unit.ravel(), knots])
         self.spread = np.concatenate(
             [np.full(unit.size, c.gain_spread), np.full(len(KNOTS), c.blend_spread)]
@@ -200,7 +207,7 @@ def rounded(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """A schedule of the family as the page prints it: gains to three significant
     digits (kept in the agent's ranges), blends to two decimals."""
     low, high = agent_gain_bounds()
-    gains = np.array([[float(f"{v:.3g}") for v in row] for row in gains])
+    gains = np.array([[float(_gain_text(v)) for v in row] for row in gains])
     return np.clip(gains, low[:, None], high[:, None]), np.round(knots, 2)
 
 
@@ -210,28 +217,24 @@ def family_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
     and the blend the family gives there. Between two of those times both are linear
     (the times hold :data:`GAIN_KNOTS` and the blend's knots after the first), so at
     every agent step the prior gives the family's values."""
-    times = [0.0, CONTROL_PERIOD, *KNOTS[1:]]
+    times = prior_times()
     if not set(GAIN_KNOTS) <= set(times) or not CONTROL_PERIOD < KNOTS[1]:
         raise ValueError(f"the prior's times {times} must hold the gain knots {GAIN_KNOTS}")
     values = {
         g: [float(t3), *(float(f"{np.interp(t, GAIN_KNOTS, row):.6g}") for t in times[1:])]
         for g, t3, row in zip(GAINS, table3_gains(), gains)
     }
-    blend = [0.0, float(np.interp(CONTROL_PERIOD, KNOTS, knots)), *map(float, knots[1:])]
-    values["surface_blend"] = [round(b, 4) for b in blend]
+    values["surface_blend"] = prior_blend(knots)
     return {"times": times, "values": values}
 
 
 def family_schedule(prior: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The ``(gains, knots)`` of the family a ``prior=`` of :func:`family_prior` holds; the
-    blend at 0 s, which a kick-form episode never applies, is taken on the line
-    through the prior's blend at :data:`CONTROL_PERIOD` and at the second knot."""
+    """The ``(gains, knots)`` of the family a ``prior=`` of :func:`family_prior` holds
+    (the blend at 0 s, which a kick-form episode never applies, as
+    :func:`tools.lever_prior.blend_knots` gives it)."""
     times, values = prior["times"], prior["values"]
     gains = np.array([np.interp(GAIN_KNOTS, times, values[g]) for g in GAINS])
-    blend = np.interp(KNOTS[1:], times, values["surface_blend"])
-    at_step = float(np.interp(CONTROL_PERIOD, times, values["surface_blend"]))
-    first = blend[0] + (at_step - blend[0]) * KNOTS[1] / (KNOTS[1] - CONTROL_PERIOD)
-    return gains, np.concatenate([[np.clip(first, 0.0, 1.0)], blend])
+    return gains, blend_knots(prior)
 
 
 def page_schedule(text: str | None = None) -> tuple[np.ndarray, np.ndarray]:

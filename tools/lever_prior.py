@@ -65,14 +65,39 @@ def as_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
     from :data:`CONTROL_PERIOD` to the second knot lies on the knots' first segment."""
     if not CONTROL_PERIOD < KNOTS[1]:  # the prior's first segment lies in the knots' first
         raise ValueError(f"the agent step {CONTROL_PERIOD} s must end before {KNOTS[1]} s")
-    times = [0.0, CONTROL_PERIOD, *KNOTS[1:]]
+    times = prior_times()
     values = {
         g: [float(t3), *[float(v)] * (len(times) - 1)]
         for g, t3, v in zip(GAINS, table3_gains(), gains)
     }
-    blend = [0.0, float(np.interp(CONTROL_PERIOD, KNOTS, knots)), *map(float, knots[1:])]
-    values["surface_blend"] = [round(b, 4) for b in blend]
+    values["surface_blend"] = prior_blend(knots)
     return {"times": times, "values": values}
+
+
+def prior_times() -> list[float]:
+    """The times of a prior made from a schedule: 0, the first agent step's end, then
+    the blend's knots after the first."""
+    return [0.0, CONTROL_PERIOD, *KNOTS[1:]]
+
+
+def prior_blend(knots: np.ndarray) -> list[float]:
+    """The ``surface_blend`` column of a prior made from a kick-form schedule's ``knots``
+    at :func:`prior_times`: no blend over the first step, the knots' line at its end,
+    then the knots (4 decimals)."""
+    blend = [0.0, float(np.interp(CONTROL_PERIOD, KNOTS, knots)), *map(float, knots[1:])]
+    return [round(b, 4) for b in blend]
+
+
+def blend_knots(prior: dict) -> np.ndarray:
+    """The blend ``knots`` a prior of :func:`prior_blend` holds: its blend at the knots
+    after the first, and at 0 s the value on the line through its blend at
+    :data:`CONTROL_PERIOD` and at the second knot (where :func:`prior_blend` took it
+    from)."""
+    times, blend_column = prior["times"], prior["values"]["surface_blend"]
+    blend = np.interp(KNOTS[1:], times, blend_column)
+    at_step = float(np.interp(CONTROL_PERIOD, times, blend_column))
+    first = blend[0] + (at_step - blend[0]) * KNOTS[1] / (KNOTS[1] - CONTROL_PERIOD)
+    return np.concatenate([[np.clip(first, 0.0, 1.0)], blend])
 
 
 def schedule_of(prior: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -80,12 +105,8 @@ def schedule_of(prior: dict) -> tuple[np.ndarray, np.ndarray]:
     :func:`as_prior`): its gains from the second step on, its blend at the knots after
     the first, and at 0 s the value on the line through its blend at
     :data:`CONTROL_PERIOD` and at the second knot (where :func:`as_prior` took it from)."""
-    times, values = prior["times"], prior["values"]
-    gains = np.array([values[g][1] for g in GAINS], dtype=float)
-    blend = np.interp(KNOTS[1:], times, values["surface_blend"])
-    at_step = float(np.interp(CONTROL_PERIOD, times, values["surface_blend"]))
-    first = blend[0] + (at_step - blend[0]) * KNOTS[1] / (KNOTS[1] - CONTROL_PERIOD)
-    return gains, np.concatenate([[np.clip(first, 0.0, 1.0)], blend])
+    gains = np.array([prior["values"][g][1] for g in GAINS], dtype=float)
+    return gains, blend_knots(prior)
 
 
 def _flow(values) -> str:
