@@ -1119,6 +1119,59 @@ def test_gains_given_per_knot_are_piecewise_linear_in_time(monkeypatch):
     assert np.ravel(gamma) == pytest.approx([10.0, 10.0, 35.0])  # at 0, 0.25 and 0.5 s
 
 
+def test_the_refinement_holds_each_scenario_to_its_starts_position_cut(monkeypatch):
+    """A scenario's cut is the start's there, capped at the target's with its margin; a
+    candidate short of it pays the refinement's penalty per unit share, one at it none."""
+    from tools import lever_ceiling as lc
+
+    def scorer_for(cut):
+        scorer = object.__new__(lc._CostScorer)
+        scorer.references = [lc.nsstc_set(), lc.nsstc_set()]
+        scorer.penalty = lc.REFINE_PENALTY
+        scorer.position_cut = lc.LEVER_POSITION_GAIN + lc.POSITION_MARGIN
+        means = {
+            "mae_position": np.array([1.0, 0.9, 1.0 - cut, 1.0 - cut + 0.01]),
+            "mae_payload": np.array([1.0, 1.0, 0.9, 0.9]),
+            "peak_force": np.array([1.0, 1.0, 1.0, 1.0]),
+            lc.LEVER_COST: np.array([1.0, 0.8, 0.76, 0.72]),
+        }
+        monkeypatch.setattr(scorer, "means", lambda gains, knots: means, raising=False)
+        return scorer
+
+    start = lc.nsstc_set()
+    held = scorer_for(0.205)
+    held.hold(start, 2)
+    assert held.position_cut == pytest.approx(0.205)
+    capped = scorer_for(0.3)
+    capped.hold(start, 2)
+    assert capped.position_cut == pytest.approx(lc.LEVER_POSITION_GAIN + lc.POSITION_MARGIN)
+    score = held(None, None)  # the two candidates: at the cut, and 1 % short of it
+    assert score[0] == pytest.approx(0.76 / 0.8 - 1.0)
+    assert score[1] == pytest.approx(0.72 / 0.8 - 1.0 + lc.REFINE_PENALTY * 0.01)
+
+
+def test_the_ceilings_searches_in_worker_processes_are_the_searches_one_after_another():
+    from dataclasses import replace
+
+    from tools import lever_ceiling as lc
+
+    c = lc.Ceiling(
+        population=3, elites=2, iterations=1, joint_iterations=1, search_seeds=2,
+        mismatch_search_seeds=2,
+    )  # fmt: skip
+    scenarios = ["paper-zero", "paper-nonzero"]
+    found, joint = lc.searches(scenarios, c)
+    gains, knots = lc.prior_schedule()
+    start = (lc._as_varying(gains), knots)
+    for sc in scenarios:
+        for mine, theirs in zip(found[sc], lc.search([sc], c, start)):
+            np.testing.assert_array_equal(mine, theirs)
+    first = lc.printed(*found[scenarios[0]])
+    alone = lc.rounded(*lc.search(scenarios, replace(c, iterations=1), first, lc.LIMIT))
+    for mine, theirs in zip(joint, alone):
+        np.testing.assert_array_equal(mine, theirs)
+
+
 def test_the_ceiling_page_has_its_sections_and_names_its_command():
     from tools import lever_ceiling as lc
     from tools import lever_frontier as lf
@@ -1131,7 +1184,11 @@ def test_the_ceiling_page_has_its_sections_and_names_its_command():
               for m in lf.CRITERIA}
         for row in lc.ROWS[1:]
     }  # fmt: skip
+    cells[lc.JOINT] = {m: lf._paired(nsstc[m] * 0.8, nsstc[m], 0) for m in lf.CRITERIA}
+    cost = nsstc["mae_position"]
+    cells[lc.JOINT][lc.LEVER_COST] = lf._paired(cost * 0.95, cost, 0)
     windows = {row: np.full(len(lc.WINDOWS) - 1, 0.01 * (3 - j)) for j, row in enumerate(lc.ROWS)}
+    windows[lc.JOINT] = windows[lc.ROWS[2]]
     results = {"paper-zero": {"cells": cells, "windows": windows}}
     found = {"paper-zero": lc.prior_schedule()}
     found["paper-zero"] = (lc._as_varying(found["paper-zero"][0]), found["paper-zero"][1])
@@ -1143,6 +1200,8 @@ def test_the_ceiling_page_has_its_sections_and_names_its_command():
     assert "## The agent's prior" in text
     assert lc.page_prior(text) == lc.family_prior(*joint)
     assert "| paper-zero | this page's schedule | -30 %" in text
+    assert text.count(" | - | - | ") == 2  # no cost against the limited gains but the joint row's
+    assert f"| paper-zero | {lc.JOINT} | -20 %" in text and " | -5 % [" in text
     assert f"(figures/{lc.FIGURE.name})" in text
     assert text.count("| theta at ") == len(lc.GAIN_KNOTS)
     # Both cut a hundredth in each of five windows, two of them after 3 s.

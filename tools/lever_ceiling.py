@@ -18,8 +18,11 @@ that picks its gains every step.
 
 Then it searches one schedule for all the scenarios at once, under NSSTC's blend force
 limit (``SurfaceParams.blend_force_limit``), from the first scenario's schedule and by
-the worst of their scores: that schedule is the gain-schedule agent's prior, and the page
-ends with it as the ``prior:`` block of ``agents/hyperparams/sac.yml``.
+the worst of their scores, and refines it on the target's fourth criterion: by the worst
+of the scenarios' positioning costs over their best fixed gains' under the limit, each
+held to the position cut the schedule gave it. That schedule is the gain-schedule
+agent's prior, and the page ends with it as the ``prior:`` block of
+``agents/hyperparams/sac.yml``.
 
 The page runs NSSTC, ``tools.lever_prior``'s schedule and the schedules found on
 validation seeds (``VALIDATION_SEED_START`` onward; the benchmark's held-out seeds stay
@@ -29,7 +32,9 @@ unseen), and splits their position MAE over time windows to show where each cut 
 from __future__ import annotations
 
 import argparse
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from itertools import pairwise
 from pathlib import Path
@@ -44,10 +49,13 @@ from tools.lever_frontier import (
     CRITERIA,
     GAINS,
     KNOTS,
+    LEVER_COST,
     PAYLOAD_MARGIN,
+    POSITION_MARGIN,
     ROOT,
     ScheduleRunner,
     _adjusted,
+    _full_score,
     _meets,
     _nsstc_start,
     _paired,
@@ -58,6 +66,7 @@ from tools.lever_frontier import (
     save_figure,
     set_rows,
     table3_gains,
+    tuned_schedule,
     unit_gains,
 )
 from tools.lever_prior import DOC as PRIOR_DOC
@@ -85,6 +94,12 @@ ROWS = ("NSSTC", "the prior", "this page's schedule")
 JOINT = "one schedule for all three, limited"
 #: NSSTC's keywords for it (``SurfaceParams.blend_force_limit``).
 LIMIT = {"blend_force_limit": True}
+#: The best fixed gains under the limit (``nsstc-tuned-schedule-limited``), the
+#: refinement's yardstick.
+LIMITED_SPACE = "schedule-limited"
+#: The refinement's penalty per unit share of a missed constraint: its start sits on the
+#: constraints, so a miss must cost more than the share of the cost it could buy.
+REFINE_PENALTY = 30.0
 
 
 @dataclass(frozen=True)
@@ -100,6 +115,8 @@ class Ceiling:
     penalty: float = PENALTY  # per unit share by which a candidate misses a constraint
     gain_spread: float = 0.15  # the first round's spread around the prior, unit cube
     blend_spread: float = 0.2
+    refine_iterations: int = 30  # the joint schedule's refinement on the fourth criterion
+    refine_spread: float = 0.5  # its first round's spread, a share of the two above
 
 
 def prior_schedule() -> tuple[np.ndarray, np.ndarray]:
@@ -133,11 +150,12 @@ def _as_varying(gains: np.ndarray) -> np.ndarray:
     return np.repeat(np.asarray(gains, float)[:, None], len(GAIN_KNOTS), axis=1)
 
 
-def _batch(sets, n: int):
+def _batch(sets, n: int, n_refs: int = 1):
     """``(gains, knots, nsstc_start)`` of one block of ``n`` rows per ``(gains, knots)``
-    set; the first set is NSSTC, the others start as NSSTC (the kick form)."""
+    set; the first ``n_refs`` sets are references (NSSTC first) run as they are, the
+    others start as NSSTC (the kick form)."""
     gains, knots = set_rows(sets, n)
-    start = _nsstc_start("kick", n, (len(sets) - 1) * n)
+    start = _nsstc_start("kick", n_refs * n, (len(sets) - n_refs) * n)
     return gains, knots, start
 
 
@@ -145,47 +163,104 @@ def nsstc_set() -> tuple[np.ndarray, np.ndarray]:
     return _as_varying(table3_gains()), np.zeros(len(KNOTS))
 
 
+def limited_set(scenario: str) -> tuple[np.ndarray, np.ndarray]:
+    """``scenario``'s best fixed gains under the limit in the family's form."""
+    gains, knots = tuned_schedule(scenario, LIMITED_SPACE)
+    return _as_varying(gains), knots
+
+
 class _Scorer:
     """Scores candidates on one scenario's search seeds against NSSTC in the same batch:
     the position change, with penalties for a miss of the payload or peak constraint."""
 
-    def __init__(self, scenario: str, c: Ceiling, controller_kwargs=None):
+    def __init__(self, scenario: str, c: Ceiling, controller_kwargs=None, references=None):
+        self.references = [nsstc_set()] if references is None else references
         self.n = c.mismatch_search_seeds if scenario == "mismatch" else c.search_seeds
-        self.seeds = np.tile(TUNE_SEED_START + np.arange(self.n), c.population + 1)
+        blocks = c.population + len(self.references)
+        self.seeds = np.tile(TUNE_SEED_START + np.arange(self.n), blocks)
         self.penalty = c.penalty
-        self.runner = ScheduleRunner(scenario, (c.population + 1) * self.n, controller_kwargs)
+        self.runner = ScheduleRunner(scenario, blocks * self.n, controller_kwargs)
+
+    def means(self, gains, knots) -> dict[str, np.ndarray]:
+        """Each metric's mean over the seeds, one per set: the references, then the
+        candidates."""
+        sets = [*self.references, *zip(gains, knots)]
+        g, k, start = _batch(sets, self.n, len(self.references))
+        values = self.runner.metrics(k, self.seeds, g, start, GAIN_KNOTS)
+        return {m: v.reshape(-1, self.n).mean(axis=1) for m, v in values.items()}
+
+    def relative(self, means) -> dict[str, np.ndarray]:
+        n_refs = len(self.references)
+        return {m: means[m][n_refs:] / means[m][0] - 1.0 for m in CRITERIA}
 
     def __call__(self, gains, knots) -> np.ndarray:
-        g, k, start = _batch([nsstc_set(), *zip(gains, knots)], self.n)
-        values = self.runner.metrics(k, self.seeds, g, start, GAIN_KNOTS)
-        means = {m: values[m].reshape(-1, self.n).mean(axis=1) for m in CRITERIA}
-        return _score({m: means[m][1:] / means[m][0] - 1.0 for m in CRITERIA}, self.penalty)
+        return _score(self.relative(self.means(gains, knots)), self.penalty)
 
     def close(self) -> None:
         self.runner.close()
 
 
-def search(scenarios, c: Ceiling, start, controller_kwargs=None) -> tuple[np.ndarray, np.ndarray]:
-    """The best ``(gains, knots)`` of the family on the search seeds of ``scenarios``,
-    started from ``start``: by the worst of their scores, so one schedule must keep every
-    scenario's constraints while it cuts the smallest of their position errors."""
-    space = _Space(c, start)
-    scorers = []
+class _CostScorer(_Scorer):
+    """Scores candidates on one scenario's search seeds under the limit by the target's
+    fourth criterion: the positioning cost's change over the limited fixed gains' (run
+    in the same batch), with penalties for a position cut short of the one :meth:`hold`
+    sets, a payload not ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
+
+    def __init__(self, scenario: str, c: Ceiling):
+        super().__init__(scenario, c, LIMIT, [nsstc_set(), limited_set(scenario)])
+        self.penalty = REFINE_PENALTY
+        self.position_cut = LEVER_POSITION_GAIN + POSITION_MARGIN
+
+    def hold(self, start, population: int) -> None:
+        """Keep the position cut ``start`` gives here (at most the target's with its
+        margin)."""
+        gains, knots = (np.repeat(np.asarray(x)[None], population, axis=0) for x in start)
+        cut = -self.relative(self.means(gains, knots))["mae_position"][0]
+        self.position_cut = min(float(cut), self.position_cut)
+
+    def __call__(self, gains, knots) -> np.ndarray:
+        means = self.means(gains, knots)
+        cost = means[LEVER_COST][2:] / means[LEVER_COST][1] - 1.0
+        return _full_score(self.relative(means), cost, self.penalty, self.position_cut)
+
+
+def _worst_case(scorers, space: _Space, c: Ceiling, iterations: int):
+    """The cross-entropy search's best ``(gains, knots)`` by the worst of the scorers'
+    scores (their batches are closed after it)."""
     try:
-        for scenario in scenarios:
-            scorers.append(_Scorer(scenario, c, controller_kwargs))
 
         def score(points):
             gains, knots = space.split(points)
             return np.max([scorer(gains, knots) for scorer in scorers], axis=0)
 
-        shape = (c.population, c.elites, c.iterations)
+        shape = (c.population, c.elites, iterations)
         best = cross_entropy(score, space.mean, space.spread, shape, c.seed, include_start=True)
     finally:
         for scorer in scorers:
             scorer.close()
     gains, knots = space.split(best[None])
     return gains[0], knots[0]
+
+
+def search(scenarios, c: Ceiling, start, controller_kwargs=None) -> tuple[np.ndarray, np.ndarray]:
+    """The best ``(gains, knots)`` of the family on the search seeds of ``scenarios``,
+    started from ``start``: by the worst of their scores, so one schedule must keep every
+    scenario's constraints while it cuts the smallest of their position errors."""
+    scorers = [_Scorer(scenario, c, controller_kwargs) for scenario in scenarios]
+    return _worst_case(scorers, _Space(c, start), c, c.iterations)
+
+
+def refine(scenarios, c: Ceiling, start) -> tuple[np.ndarray, np.ndarray]:
+    """``start`` (a schedule of the family under the limit) refined on the search seeds
+    of ``scenarios`` by the worst of their positioning costs over their limited fixed
+    gains', each scenario held to ``start``'s position cut there (at most the target's
+    with its margin) and to the payload and peak constraints."""
+    scorers = [_CostScorer(scenario, c) for scenario in scenarios]
+    for scorer in scorers:
+        scorer.hold(start, c.population)
+    share = c.refine_spread
+    narrow = replace(c, gain_spread=c.gain_spread * share, blend_spread=c.blend_spread * share)
+    return _worst_case(scorers, _Space(narrow, start), c, c.refine_iterations)
 
 
 def printed(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -287,6 +362,8 @@ def evaluate(scenario: str, found, c: Ceiling, joint=None) -> dict:
         row: {m: _paired(values[m][j], values[m][0], c.seed) for m in CRITERIA}
         for j, row in enumerate(rows[1:], start=1)
     }
+    if joint is not None:
+        cells[JOINT][LEVER_COST] = _cost_cell(scenario, joint, c)
     curves = np.concatenate([_error_curves(r) for r in records]).reshape(len(rows), n, -1)
     return {
         "cells": cells,
@@ -294,6 +371,21 @@ def evaluate(scenario: str, found, c: Ceiling, joint=None) -> dict:
         "t": records[0].t,
         "curves": dict(zip(rows, np.nanmean(curves, axis=1))),
     }
+
+
+def _cost_cell(scenario: str, joint, c: Ceiling) -> dict:
+    """``joint``'s positioning cost against the limited fixed gains' on the validation
+    seeds, paired (each priced against NSSTC's episode on the same seed)."""
+    n = c.eval_seeds
+    sets = [nsstc_set(), limited_set(scenario), joint]
+    gains, knots, start = _batch(sets, n, 2)
+    seeds = np.tile(VALIDATION_SEED_START + np.arange(n), len(sets))
+    runner = ScheduleRunner(scenario, len(sets) * n, LIMIT)
+    try:
+        cost = runner.metrics(knots, seeds, gains, start, GAIN_KNOTS)[LEVER_COST]
+    finally:
+        runner.close()
+    return _paired(cost[2 * n :], cost[n : 2 * n], c.seed)
 
 
 def _error_curves(record) -> np.ndarray:
@@ -322,8 +414,11 @@ def _result_lines(results: dict, p: dict) -> list[str]:
     for sc, result in results.items():
         for row, cells in result["cells"].items():
             text = [sc, row]
-            for m in CRITERIA:
-                text += [percent_text(cells[m]["relative"]), f"{p[row][sc][m]:.2g}"]
+            for m in (*CRITERIA, LEVER_COST):
+                if m in cells:
+                    text += [percent_text(cells[m]["relative"]), f"{p[row][sc][m]:.2g}"]
+                else:
+                    text += ["-", "-"]
             text.append("yes" if _meets(cells, p[row][sc]) else "no")
             lines.append("| " + " | ".join(text) + " |")
     return lines
@@ -409,20 +504,33 @@ def page(results: dict, found: dict, joint, c: Ceiling, seconds: float) -> str:
         "in a move cannot add to the force peak on a start that is already moving), "
         f"searched as above but in {c.joint_iterations} rounds, from {first}'s schedule (as "
         "the last table prints it), and by the worst of the scenarios' "
-        "scores, so the one schedule must keep every scenario's constraints. It is the "
-        "gain-schedule agent's prior (the last section).",
+        "scores, so the one schedule must keep every scenario's constraints. That "
+        "schedule is then refined on the target's fourth criterion, in "
+        f"{c.refine_iterations} rounds from it (the first round's spread "
+        f"{c.refine_spread:g} of the search's): by the worst of the scenarios' positioning "
+        "costs (the agent's reward) over those of the scenario's best fixed gains under "
+        "the limit (`nsstc-tuned-schedule-limited`, TUNING_LEVER_LIMITED.md), run in the "
+        "same batch, with penalties "
+        f"({REFINE_PENALTY:g} per unit share) for a position cut short of the one the "
+        "schedule gave there before the refinement (at most "
+        f"{LEVER_POSITION_GAIN + POSITION_MARGIN:.0%}), for the payload and for the peak "
+        "as above. It is the gain-schedule agent's prior (the last section).",
         "",
         f"NSSTC, the prior and the schedules found then run on {c.eval_seeds} "
         f"validation seeds per scenario from {VALIDATION_SEED_START}. Each change is the "
         "paired mean difference over NSSTC's mean, with its seeded bootstrap 95% "
         "interval; p: two-sided Wilcoxon signed-rank test, Holm-corrected over the "
         f"{tests} tests of this page (the prior's rows rerun LEVER_PRIOR.md's validation "
-        "episodes, Holm-corrected there over another family). The last column applies the "
-        "target's first three criteria against NSSTC:",
+        "episodes, Holm-corrected there over another family). The positioning cost of the "
+        "joint schedule is held against that of the limited fixed gains (the change over "
+        "their mean). The last column applies the target's first three criteria against "
+        "NSSTC and, where the cost is shown, its fourth against the limited fixed gains "
+        "(the agent's target also asks it to beat `nsstc-tuned-schedule`, tuned without "
+        "the limit, which this page does not run):",
         "",
         "| scenario | schedule | position MAE | p | payload MAE | p | peak force | p "
-        "| meets the three |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| positioning cost vs the limited fixed gains | p | meets the target |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *_result_lines(results, p),
         "",
         "## Where the position error lies",
@@ -464,6 +572,21 @@ def plot(results: dict, figure: Path = FIGURE) -> None:
     save_figure(fig, axes, figure)
 
 
+def searches(scenarios, c: Ceiling) -> tuple[dict, tuple]:
+    """Each scenario's schedule and the joint one under the limit (from the first
+    scenario's), in worker processes: the searches are deterministic, so the result is
+    the same as one after another."""
+    gains, knots = prior_schedule()
+    start = (_as_varying(gains), knots)
+    joint_search = replace(c, iterations=c.joint_iterations)
+    workers = min(len(scenarios) + 1, os.cpu_count() or 1)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        each = {sc: pool.submit(search, [sc], c, start) for sc in scenarios}
+        first = printed(*each[scenarios[0]].result())
+        joint = pool.submit(search, scenarios, joint_search, first, LIMIT)
+        return {sc: f.result() for sc, f in each.items()}, rounded(*joint.result())
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
     p.add_argument("--iterations", type=int, default=Ceiling.iterations)
@@ -473,13 +596,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     c = Ceiling(iterations=args.iterations, eval_seeds=args.eval_seeds)
     start = time.perf_counter()
-    gains, knots = prior_schedule()
-    found = {sc: search([sc], c, (_as_varying(gains), knots)) for sc in args.scenarios}
-    print(f"searched each scenario ({time.perf_counter() - start:.0f} s)", flush=True)
-    first = printed(*found[args.scenarios[0]])
-    joint_search = replace(c, iterations=c.joint_iterations)
-    joint = rounded(*search(args.scenarios, joint_search, first, LIMIT))
-    print(f"searched them at once ({time.perf_counter() - start:.0f} s)", flush=True)
+    found, joint = searches(args.scenarios, c)
+    print(f"searched them ({time.perf_counter() - start:.0f} s)", flush=True)
+    joint = rounded(*refine(args.scenarios, c, joint))
+    print(f"refined the joint schedule ({time.perf_counter() - start:.0f} s)", flush=True)
     results = {}
     for sc in args.scenarios:
         results[sc] = evaluate(sc, found[sc], c, joint)

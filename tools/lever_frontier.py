@@ -202,10 +202,11 @@ def table3_gains() -> np.ndarray:
     return np.array([float(getattr(table3, g)) for g in GAINS])
 
 
-def tuned_schedule(scenario: str) -> tuple[np.ndarray, np.ndarray]:
-    """The best fixed gains of ``scenario`` (``nsstc-tuned-schedule``) as a schedule:
-    ``(gains, knots)``, its blend constant."""
-    _, kwargs = load_preset(TUNED_DIR / scenario / "schedule" / "best.yml")
+def tuned_schedule(scenario: str, space: str = "schedule") -> tuple[np.ndarray, np.ndarray]:
+    """The best fixed gains of ``scenario`` (``nsstc-tuned-schedule``; ``space=
+    "schedule-limited"``: ``nsstc-tuned-schedule-limited``, tuned under the blend force
+    limit) as a schedule: ``(gains, knots)``, its blend constant."""
+    _, kwargs = load_preset(TUNED_DIR / scenario / space / "best.yml")
     gains = np.array([float(kwargs.get(g, v)) for g, v in zip(GAINS, table3_gains())])
     return gains, np.full(len(KNOTS), float(kwargs.get("surface_blend", 0.0)))
 
@@ -228,13 +229,15 @@ def _score(relative: dict[str, np.ndarray], penalty: float = PENALTY) -> np.ndar
 
 
 def _full_score(
-    relative: dict[str, np.ndarray], cost_over_tuned: np.ndarray, penalty: float = PENALTY
+    relative: dict[str, np.ndarray],
+    cost_over_tuned: np.ndarray,
+    penalty: float = PENALTY,
+    position_cut: float = LEVER_POSITION_GAIN + POSITION_MARGIN,
 ) -> np.ndarray:
     """``full``: the agent's cost's change over the best fixed gains', plus penalties for
-    a position gain short of the target's (by ``POSITION_MARGIN``), a payload not
-    ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
-    gain = LEVER_POSITION_GAIN + POSITION_MARGIN
-    position = np.maximum(relative["mae_position"] + gain, 0.0)
+    a position cut short of ``position_cut`` (the target's with ``POSITION_MARGIN``), a
+    payload not ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
+    position = np.maximum(relative["mae_position"] + position_cut, 0.0)
     payload = np.maximum(relative["mae_payload"] + PAYLOAD_MARGIN, 0.0)
     peak = np.maximum(relative["peak_force"], 0.0)
     return cost_over_tuned + penalty * (position + payload + peak)

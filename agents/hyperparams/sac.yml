@@ -86,18 +86,19 @@ DPCraneGainSchedule-v0:
     # each way) around an open-loop schedule: the one schedule (NSSTC over the first
     # step, then each gain piecewise linear in time and an F blend schedule) that
     # python -m tools.lever_ceiling found for the three target scenarios at once under
-    # that limit (docs/LEVER_CEILING.md, whose block a test pins equal to this one;
-    # agents/zoo/NOTES.md items 10, 11 and 15).
+    # that limit and refined on the target's positioning cost against the best fixed
+    # gains under it (docs/LEVER_CEILING.md, whose block a test pins equal to this one;
+    # agents/zoo/NOTES.md items 10, 11, 15 and 16).
     prior:
       times: [0, 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 6]
       values:
-        theta: [3, 2.92, 2.888, 2.824, 2.76, 2.698, 2.636, 2.574, 2.45, 2.45]
-        gamma: [50, 54, 52.84, 50.52, 48.2, 51.58, 54.96, 58.34, 65.1, 65.1]
-        lambda1: [30, 2.18, 5.244, 11.372, 17.5, 15.19, 12.88, 10.57, 5.95, 5.95]
-        lambda2: [30, 9.24, 14.592, 25.296, 36, 28.8904, 21.7808, 14.6712, 0.452, 0.452]
-        lambda3: [20, 14.8, 13.826, 11.878, 9.93, 8.606, 7.282, 5.958, 3.31, 3.31]
-        lambda4: [5, 1.92, 1.758, 1.434, 1.11, 1.0074, 0.9048, 0.8022, 0.597, 0.597]
-        surface_blend: [0, 0.275, 0.31, 0, 0.01, 0.88, 0.88, 0.92, 0.39, 0.66]
+        theta: [3, 2.91, 2.908, 2.904, 2.9, 2.822, 2.744, 2.666, 2.51, 2.51]
+        gamma: [50, 66.4, 69.16, 74.68, 80.2, 79.82, 79.44, 79.06, 78.3, 78.3]
+        lambda1: [30, 4.13, 6.704, 11.852, 17, 14.852, 12.704, 10.556, 6.26, 6.26]
+        lambda2: [30, 10.8, 17.06, 29.58, 42.1, 35.102, 28.104, 21.106, 7.11, 7.11]
+        lambda3: [20, 16.9, 13.52, 6.76, 0, 0.1292, 0.2584, 0.3876, 0.646, 0.646]
+        lambda4: [5, 1.3, 1.314, 1.342, 1.37, 1.38, 1.39, 1.4, 1.42, 1.42]
+        surface_blend: [0, 0.315, 0.25, 0, 0.09, 1, 0.95, 0.82, 0.43, 0.77]
       scale: 0.05
   # A 250 ms agent step (NSSTC still runs at every 1 ms substep): the gains move on the
   # time scale of the open-loop schedules of docs/LEVER_FRONTIER.md, and the same
