@@ -1150,6 +1150,16 @@ def test_the_refinement_holds_each_scenario_to_its_starts_position_cut(monkeypat
     assert score[1] == pytest.approx(0.72 / 0.8 - 1.0 + lc.REFINE_PENALTY * 0.01)
 
 
+def test_a_ceiling_batch_runs_its_references_as_they_are_and_its_candidates_as_nsstc_first():
+    from tools import lever_ceiling as lc
+
+    sets = [lc.nsstc_set(), lc.limited_set("paper-nonzero"), lc.nsstc_set(), lc.nsstc_set()]
+    gains, knots, start = lc._batch(sets, 3, n_refs=2)
+    assert gains.shape == (12, 6, len(lc.GAIN_KNOTS)) and knots.shape == (12, len(lc.KNOTS))
+    assert start.tolist() == [False] * 6 + [True] * 6
+    np.testing.assert_array_equal(gains[3:6], np.repeat(sets[1][0][None], 3, axis=0))
+
+
 def test_the_ceilings_searches_in_worker_processes_are_the_searches_one_after_another():
     from dataclasses import replace
 

@@ -20,7 +20,8 @@ Then it searches one schedule for all the scenarios at once, under NSSTC's blend
 limit (``SurfaceParams.blend_force_limit``), from the first scenario's schedule and by
 the worst of their scores, and refines it on the target's fourth criterion: by the worst
 of the scenarios' positioning costs over their best fixed gains' under the limit, each
-held to the position cut the schedule gave it. That schedule is the gain-schedule
+held to the position cut the schedule gave it (at most the target's with its margin).
+That schedule is the gain-schedule
 agent's prior, and the page ends with it as the ``prior:`` block of
 ``agents/hyperparams/sac.yml``.
 
@@ -203,13 +204,19 @@ class _Scorer:
 class _CostScorer(_Scorer):
     """Scores candidates on one scenario's search seeds under the limit by the target's
     fourth criterion: the positioning cost's change over the limited fixed gains' (run
-    in the same batch), with penalties for a position cut short of the one :meth:`hold`
-    sets, a payload not ``PAYLOAD_MARGIN`` below NSSTC's or a peak above NSSTC's."""
+    in the same batch), with penalties for a position cut short of ``start``'s there
+    (:meth:`hold`), a payload not ``PAYLOAD_MARGIN`` below NSSTC's or a peak above
+    NSSTC's."""
 
-    def __init__(self, scenario: str, c: Ceiling):
+    def __init__(self, scenario: str, c: Ceiling, start):
         super().__init__(scenario, c, LIMIT, [nsstc_set(), limited_set(scenario)])
         self.penalty = REFINE_PENALTY
         self.position_cut = LEVER_POSITION_GAIN + POSITION_MARGIN
+        try:
+            self.hold(start, c.population)
+        except BaseException:
+            self.close()
+            raise
 
     def hold(self, start, population: int) -> None:
         """Keep the position cut ``start`` gives here (at most the target's with its
@@ -220,14 +227,18 @@ class _CostScorer(_Scorer):
 
     def __call__(self, gains, knots) -> np.ndarray:
         means = self.means(gains, knots)
-        cost = means[LEVER_COST][2:] / means[LEVER_COST][1] - 1.0
+        n_refs = len(self.references)
+        cost = means[LEVER_COST][n_refs:] / means[LEVER_COST][1] - 1.0
         return _full_score(self.relative(means), cost, self.penalty, self.position_cut)
 
 
-def _worst_case(scorers, space: _Space, c: Ceiling, iterations: int):
-    """The cross-entropy search's best ``(gains, knots)`` by the worst of the scorers'
-    scores (their batches are closed after it)."""
+def _worst_case(make_scorer, scenarios, space: _Space, c: Ceiling, iterations: int):
+    """The cross-entropy search's best ``(gains, knots)`` by the worst of the scores of
+    ``make_scorer(scenario)`` over ``scenarios`` (their batches are closed after it)."""
+    scorers = []
     try:
+        for scenario in scenarios:
+            scorers.append(make_scorer(scenario))
 
         def score(points):
             gains, knots = space.split(points)
@@ -246,8 +257,11 @@ def search(scenarios, c: Ceiling, start, controller_kwargs=None) -> tuple[np.nda
     """The best ``(gains, knots)`` of the family on the search seeds of ``scenarios``,
     started from ``start``: by the worst of their scores, so one schedule must keep every
     scenario's constraints while it cuts the smallest of their position errors."""
-    scorers = [_Scorer(scenario, c, controller_kwargs) for scenario in scenarios]
-    return _worst_case(scorers, _Space(c, start), c, c.iterations)
+
+    def make_scorer(scenario):
+        return _Scorer(scenario, c, controller_kwargs)
+
+    return _worst_case(make_scorer, scenarios, _Space(c, start), c, c.iterations)
 
 
 def refine(scenarios, c: Ceiling, start) -> tuple[np.ndarray, np.ndarray]:
@@ -255,12 +269,13 @@ def refine(scenarios, c: Ceiling, start) -> tuple[np.ndarray, np.ndarray]:
     of ``scenarios`` by the worst of their positioning costs over their limited fixed
     gains', each scenario held to ``start``'s position cut there (at most the target's
     with its margin) and to the payload and peak constraints."""
-    scorers = [_CostScorer(scenario, c) for scenario in scenarios]
-    for scorer in scorers:
-        scorer.hold(start, c.population)
+
+    def make_scorer(scenario):
+        return _CostScorer(scenario, c, start)
+
     share = c.refine_spread
     narrow = replace(c, gain_spread=c.gain_spread * share, blend_spread=c.blend_spread * share)
-    return _worst_case(scorers, _Space(narrow, start), c, c.refine_iterations)
+    return _worst_case(make_scorer, scenarios, _Space(narrow, start), c, c.refine_iterations)
 
 
 def printed(gains: np.ndarray, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
