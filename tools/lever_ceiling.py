@@ -308,7 +308,7 @@ def family_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
     (the times hold :data:`GAIN_KNOTS` and the blend's knots after the first), so at
     every agent step the prior gives the family's values."""
     times = prior_times()
-    if not set(GAIN_KNOTS) <= set(times) or not CONTROL_PERIOD < KNOTS[1]:
+    if not set(GAIN_KNOTS) <= set(times):
         raise ValueError(f"the prior's times {times} must hold the gain knots {GAIN_KNOTS}")
     values = {
         g: [float(t3), *(float(f"{np.interp(t, GAIN_KNOTS, row):.6g}") for t in times[1:])]
@@ -345,16 +345,18 @@ def _record(scenario: str, sets, n: int, nsstc_first: bool, controller_kwargs=No
     """The batch record of each ``(gains, knots)`` of ``sets`` on the ``n`` validation
     seeds; every set starts as NSSTC (the kick form), the first one is NSSTC itself if
     ``nsstc_first``."""
-    if nsstc_first:
-        g, k, start = _batch(sets, n)
-    else:
-        (g, k), start = set_rows(sets, n), np.ones(len(sets) * n, bool)
-    seeds = np.tile(VALIDATION_SEED_START + np.arange(n), len(sets))
     runner = ScheduleRunner(scenario, len(sets) * n, controller_kwargs)
     try:
-        return runner.run(k, seeds, g, start, GAIN_KNOTS)
+        return runner.run(*_validation_batch(sets, n, int(nsstc_first)), GAIN_KNOTS)
     finally:
         runner.close()
+
+
+def _validation_batch(sets, n: int, n_refs: int):
+    """``(knots, seeds, gains, nsstc_start)`` of :func:`_batch` on the ``n`` validation
+    seeds, the runner's order."""
+    gains, knots, start = _batch(sets, n, n_refs)
+    return knots, np.tile(VALIDATION_SEED_START + np.arange(n), len(sets)), gains, start
 
 
 def evaluate(scenario: str, found, c: Ceiling, joint=None) -> dict:
@@ -393,11 +395,9 @@ def _cost_cell(scenario: str, joint, c: Ceiling) -> dict:
     seeds, paired (each priced against NSSTC's episode on the same seed)."""
     n = c.eval_seeds
     sets = [nsstc_set(), limited_set(scenario), joint]
-    gains, knots, start = _batch(sets, n, 2)
-    seeds = np.tile(VALIDATION_SEED_START + np.arange(n), len(sets))
     runner = ScheduleRunner(scenario, len(sets) * n, LIMIT)
     try:
-        cost = runner.metrics(knots, seeds, gains, start, GAIN_KNOTS)[LEVER_COST]
+        cost = runner.metrics(*_validation_batch(sets, n, 2), GAIN_KNOTS)[LEVER_COST]
     finally:
         runner.close()
     return _paired(cost[2 * n :], cost[n : 2 * n], c.seed)

@@ -63,8 +63,6 @@ def as_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
     gains and no blend at 0, then the gains held and the blend through the knots. At
     every agent step from the second on both give the same values: the prior's segment
     from :data:`CONTROL_PERIOD` to the second knot lies on the knots' first segment."""
-    if not CONTROL_PERIOD < KNOTS[1]:  # the prior's first segment lies in the knots' first
-        raise ValueError(f"the agent step {CONTROL_PERIOD} s must end before {KNOTS[1]} s")
     times = prior_times()
     values = {
         g: [float(t3), *[float(v)] * (len(times) - 1)]
@@ -77,6 +75,8 @@ def as_prior(gains: np.ndarray, knots: np.ndarray) -> dict:
 def prior_times() -> list[float]:
     """The times of a prior made from a schedule: 0, the first agent step's end, then
     the blend's knots after the first."""
+    if not CONTROL_PERIOD < KNOTS[1]:  # the prior's first segment lies in the knots' first
+        raise ValueError(f"the agent step {CONTROL_PERIOD} s must end before {KNOTS[1]} s")
     return [0.0, CONTROL_PERIOD, *KNOTS[1:]]
 
 
